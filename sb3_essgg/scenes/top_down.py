@@ -1,0 +1,166 @@
+"""Top-down (bird's-eye) image of an episode, drawn with OpenCV.
+
+World x runs to the image's right and world z up the image (rows are flipped). Layers, bottom
+to top: the agent's reachable grid as light cells, object footprints (x-z rectangles of their
+AABBs; green when seen, grey otherwise, larger ones first so small objects stay visible), then
+the trajectory as a polyline with a heading arrow per pose and start/end markers.
+
+A footprint covering more than half of the image extent (e.g. the "Floor" object, which spans
+most of the room) is drawn as an outline only, since filling it would hide everything below it.
+"""
+
+from __future__ import annotations
+
+import os
+import tempfile
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+
+__all__ = ["top_down"]
+
+GRID_SIZE = 0.25  # metres: AI2-THOR's reachable-position grid spacing
+MARGIN = 0.5  # metres of padding around the drawn content
+HUGE_FOOTPRINT = 0.5  # footprint area / extent area above which a box is only outlined
+MAX_SIDE = 2048  # pixels; pixels_per_metre is reduced if the extent would exceed this
+
+# RGB colours.
+_BACKGROUND = (255, 255, 255)
+_CELL = (222, 230, 240)
+_SEEN_FILL, _SEEN_EDGE = (120, 200, 120), (40, 120, 40)
+_UNSEEN_FILL, _UNSEEN_EDGE = (185, 185, 185), (100, 100, 100)
+_HUGE_EDGE = (150, 150, 150)
+_PATH = (40, 90, 220)
+_START = (0, 160, 255)
+_END = (220, 30, 30)
+_TEXT = (20, 20, 20)
+
+
+def top_down(
+    box_min: np.ndarray,
+    box_max: np.ndarray,
+    type_ids: np.ndarray,
+    reachable_xz: np.ndarray,
+    trajectory: Sequence[tuple[float, float, float]],
+    seen: np.ndarray | None = None,
+    path: str | os.PathLike | None = None,
+    title: str | None = None,
+    pixels_per_metre: int = 80,
+) -> np.ndarray:
+    """Draw an episode from above.
+
+    Args:
+        box_min, box_max: (N,3) float world AABB corners (x, y, z metres); only x and z are used.
+        type_ids: (N,) int object types (only checked for length; colour encodes ``seen``).
+        reachable_xz: (P,2) metres, the agent's reachable grid (0.25 m spacing), drawn as cells.
+        trajectory: the agent's poses ``(x, z, heading_deg)``, AI2-THOR yaw (0 -> +z, 90 -> +x).
+        seen: (N,) bool, footprints filled green where True; None means all unseen.
+        path: when given, the image is also written there as a PNG, atomically (temporary file
+            in the same directory, then ``os.replace``); parent directories are created.
+        title: optional text drawn in a banner above the map.
+        pixels_per_metre: map scale; lowered automatically so no side exceeds ``MAX_SIDE``.
+
+    Returns:
+        (H,W,3) uint8 RGB image (H includes the title banner if any).
+    """
+    bmin = np.asarray(box_min, dtype=np.float64).reshape(-1, 3)
+    bmax = np.asarray(box_max, dtype=np.float64).reshape(-1, 3)
+    n = len(bmin)
+    if len(bmax) != n or len(np.asarray(type_ids).reshape(-1)) != n:
+        raise ValueError("box_min, box_max and type_ids must have the same length")
+    seen_arr = np.zeros(n, dtype=bool) if seen is None else np.asarray(seen, dtype=bool)
+    if seen_arr.shape != (n,):
+        raise ValueError(f"seen must have shape ({n},), got {seen_arr.shape}")
+    cells = np.asarray(reachable_xz, dtype=np.float64).reshape(-1, 2)
+    poses = np.asarray(trajectory, dtype=np.float64).reshape(-1, 3)
+
+    # Extent: union of grid cells, footprints and poses, plus a margin; (0, 0) if all are empty.
+    half = GRID_SIZE / 2.0
+    lows = [cells - half, bmin[:, [0, 2]], poses[:, :2]]
+    highs = [cells + half, bmax[:, [0, 2]], poses[:, :2]]
+    lo_all, hi_all = np.concatenate(lows), np.concatenate(highs)
+    if len(lo_all) == 0:
+        lo_xz, hi_xz = np.zeros(2), np.zeros(2)
+    else:
+        lo_xz, hi_xz = lo_all.min(axis=0), hi_all.max(axis=0)
+    lo_xz, hi_xz = lo_xz - MARGIN, hi_xz + MARGIN
+    size_m = hi_xz - lo_xz
+    ppm = float(min(pixels_per_metre, MAX_SIDE / float(size_m.max())))
+    width, height = (np.ceil(size_m * ppm).astype(int) + 1).tolist()
+
+    def to_px(xz: np.ndarray) -> np.ndarray:
+        """(…,2) world x-z metres -> (…,2) int32 pixel (col, row); +z points up the image."""
+        xz = np.asarray(xz, dtype=np.float64)
+        col = (xz[..., 0] - lo_xz[0]) * ppm
+        row = (hi_xz[1] - xz[..., 1]) * ppm
+        return np.round(np.stack([col, row], axis=-1)).astype(np.int32)
+
+    img = np.full((height, width, 3), _BACKGROUND, dtype=np.uint8)
+
+    # Reachable cells, shrunk by one pixel per side so the grid stays readable.
+    for (c0, r1), (c1, r0) in zip(to_px(cells - half), to_px(cells + half), strict=True):
+        cv2.rectangle(img, (int(c0) + 1, int(r0) + 1), (int(c1) - 1, int(r1) - 1), _CELL, -1)
+
+    # Footprints, largest first so that small objects on top of big ones stay visible.
+    area = np.prod(bmax[:, [0, 2]] - bmin[:, [0, 2]], axis=1)
+    huge = area > HUGE_FOOTPRINT * float(np.prod(size_m))
+    p_lo, p_hi = to_px(bmin[:, [0, 2]]), to_px(bmax[:, [0, 2]])
+    for i in np.argsort(-area, kind="stable").tolist():
+        top_left = (int(p_lo[i, 0]), int(p_hi[i, 1]))
+        bottom_right = (int(p_hi[i, 0]), int(p_lo[i, 1]))
+        if huge[i]:
+            cv2.rectangle(img, top_left, bottom_right, _HUGE_EDGE, 1)
+            continue
+        fill, edge = (_SEEN_FILL, _SEEN_EDGE) if seen_arr[i] else (_UNSEEN_FILL, _UNSEEN_EDGE)
+        cv2.rectangle(img, top_left, bottom_right, fill, -1)
+        cv2.rectangle(img, top_left, bottom_right, edge, 1)
+
+    # Trajectory: polyline, a short heading arrow per pose, then start/end markers on top.
+    if len(poses):
+        pts = to_px(poses[:, :2])
+        if len(pts) > 1:
+            cv2.polylines(img, [pts.reshape(-1, 1, 2)], False, _PATH, 2, cv2.LINE_AA)
+        rad = np.radians(poses[:, 2])
+        tips = to_px(poses[:, :2] + 0.18 * np.stack([np.sin(rad), np.cos(rad)], axis=1))
+        for p, q in zip(pts.tolist(), tips.tolist(), strict=True):
+            cv2.arrowedLine(img, tuple(p), tuple(q), _PATH, 1, cv2.LINE_AA, 0, 0.4)
+        marker = max(4, int(round(0.08 * ppm)))
+        cv2.circle(img, tuple(pts[0].tolist()), marker, _START, -1, cv2.LINE_AA)
+        end = pts[-1].tolist()
+        cv2.rectangle(
+            img, (end[0] - marker, end[1] - marker), (end[0] + marker, end[1] + marker), _END, -1
+        )
+
+    if title:
+        banner = np.full((28, width, 3), _BACKGROUND, dtype=np.uint8)
+        cv2.putText(banner, title, (6, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, _TEXT, 1, cv2.LINE_AA)
+        img = np.concatenate([banner, img], axis=0)
+
+    if path is not None:
+        _write_png_atomic(img, path)
+    return img
+
+
+def _write_png_atomic(img_rgb: np.ndarray, path: str | os.PathLike) -> None:
+    """Encode ``img_rgb`` (H,W,3) RGB as PNG and move it into place atomically."""
+    path = os.fspath(path)
+    directory = os.path.dirname(os.path.abspath(path))
+    os.makedirs(directory, exist_ok=True)
+    ok, buf = cv2.imencode(".png", cv2.cvtColor(img_rgb, cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise RuntimeError(f"PNG encoding failed for {path}")
+    # Same directory, so os.replace is a rename on one file system: readers never see a
+    # half-written file.
+    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=directory)
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(buf.tobytes())
+        os.chmod(tmp, 0o644)  # mkstemp creates 0600; a plot should be readable like any file
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except FileNotFoundError:
+            pass
+        raise
