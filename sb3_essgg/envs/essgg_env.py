@@ -1,0 +1,337 @@
+"""``ESSGG-v0``: explore a real AI2-THOR kitchen and build its semantic scene graph."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfig
+from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout
+from sb3_essgg.scenes.catalog import resolve_scenes
+from sb3_essgg.scenes.render import CameraConfig, RenderCache, render_view
+from sb3_essgg.scenes.scene import N_HEADINGS, Scene
+
+MOVES = ("Pass", "MoveAhead", "MoveBack", "MoveLeft", "MoveRight")
+ROTATIONS = ("Pass", "RotateLeft", "RotateRight")
+N_ACTIONS = len(MOVES) * len(ROTATIONS)
+#: ``last_action`` value before the first step.
+START_ACTION = N_ACTIONS
+# Grid step (dx, dz) of "ahead" per heading index: 0° → +z, 90° → +x, 180° → −z, 270° → −x.
+_AHEAD = ((0, 1), (1, 0), (0, -1), (-1, 0))
+# Heading-index offset whose "ahead" is the move's direction (Ahead, Back, Left, Right).
+_MOVE_OFFSET = {1: 0, 2: 2, 3: 3, 4: 1}
+_ROTATE_DELTA = (0, -1, 1)
+
+#: One render cache per process, shared by all envs in it (renders depend only on the pose).
+_RENDER_CACHE = RenderCache(max_bytes=int(os.environ.get("ESSGG_RENDER_CACHE_MB", "1536")) << 20)
+
+
+def encode_action(move: int, rotate: int) -> int:
+    """Flat index ``move * 3 + rotate`` used by ``last_action`` (Stop = 0)."""
+    return int(move) * len(ROTATIONS) + int(rotate)
+
+
+class ESSGGEnv(gym.Env):
+    """Embodied Semantic Scene Graph Generation on pre-recorded AI2-THOR kitchens.
+
+    The agent stands on a 0.25 m grid facing one of four headings (AI2-THOR yaw: 0° looks along
+    +z, 90° along +x). Each step it moves, then rotates; it sees the objects AI2-THOR recorded as
+    visible from its pose, with soft visibility ``v`` (thesis eq. 13–14), and folds that local
+    scene graph (LSSG) into its global scene graph (GSSG) by eq. 15 (see
+    :mod:`sb3_essgg.envs.graph_state`). An episode ends when it chooses Stop or after
+    ``max_steps``.
+
+    **Action space** ``MultiDiscrete([5, 3])``: ``(move, rotate)`` with move ∈ {0 Pass,
+    1 MoveAhead, 2 MoveBack, 3 MoveLeft, 4 MoveRight} (0.25 m, relative to the heading; left and
+    right strafe) and rotate ∈ {0 Pass, 1 RotateLeft, 2 RotateRight} (±90°). The move is applied
+    first. ``(0, 0)`` is Stop and terminates the episode. A move onto a cell that is not reachable
+    leaves the agent in place (``info["move_success"] = False``); rotations always succeed.
+
+    **Observation space** ``Dict`` (``N`` = ``max_nodes``, ``E`` = ``max_edges``, ``H×W`` =
+    ``image_size``):
+
+    * ``rgb`` — uint8 (3, H, W) ∈ [0, 255]: schematic egocentric render of the objects' boxes
+      (camera ``camera_height`` m above the floor, ``fov_deg`` field of view, horizon 0). Only
+      when ``observe_rgb=True``.
+    * ``depth`` — float32 (1, H, W) ∈ [0, 20] m along the optical axis. Only with
+      ``observe_depth=True``.
+    * ``lssg_*`` / ``gssg_*`` — the LSSG of the current view and the GSSG, six padded arrays each
+      (``node_types`` int64 (N,), ``node_features`` float32 (N, 4) = x, y, z in m and
+      visibility ∈ [0, 1], ``node_mask`` int8 (N,), ``edge_index`` int64 (2, E) of node slots,
+      ``edge_types`` int64 (E,), ``edge_mask`` int8 (E,)); see :mod:`sb3_essgg.envs.observation`.
+    * ``last_action`` — Discrete(16): ``move * 3 + rotate`` of the previous step, 15 at reset.
+    * ``pose`` — float32 (4,): x, z (m), sin and cos of the heading.
+
+    Every returned observation is a fresh snapshot: later steps never modify it.
+
+    **Reward** ``r_t = S_t − S_{t−1}`` with ``S_t = λ_node(R_node + λ_p P_node) + R_edge + λ_p
+    + λ_d·diversity_t − ρ·t`` (eq. 17–19); ``S_0`` includes the view at the reset pose, which is
+    not rewarded. Every step, Stop included, observes the pose it ends in.
+
+    **Info** each step: ``node_recall``, ``edge_recall``, ``steps``, ``move_success``, ``scene``,
+    ``pose`` (x, z, heading°); when the episode ends also ``episode_metrics`` (see
+    :meth:`episode_metrics`).
+
+    Args:
+        scenes: split name (``"train"``, ``"test"``, ``"all"``), scene name, ``.scene.npz``
+            path, or a list of names/paths.
+        max_steps: step cap (truncation), thesis 40.
+        step_penalty: ρ in eq. 19.
+        visibility_update: ``"every_step"`` | ``"once_per_pose"`` | ``"once_per_position"``.
+        scene_sampling: ``"random"`` (uniform per episode) or ``"cycle"`` (each scene once per
+            round, shuffled per round: the thesis's macro-episodes).
+        image_size: render size in pixels (square int or (H, W)), thesis 224.
+        observe_rgb / observe_depth: include the ``rgb`` / ``depth`` keys.
+        max_nodes / max_edges: graph capacities (defaults fit all shipped scenes).
+        render_mode: ``None`` or ``"rgb_array"`` (egocentric (H, W, 3) image).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+
+    def __init__(self, scenes: str | Sequence[str] = "train", max_steps: int = 40,
+                 step_penalty: float = 0.014, visibility_update: str = "every_step",
+                 scene_sampling: str = "random", image_size: int | tuple[int, int] = 224,
+                 observe_rgb: bool = True, observe_depth: bool = False,
+                 fov_deg: float = 90.0, camera_height: float = 1.5,
+                 max_nodes: int = 96, max_edges: int = 192, alpha: float = 0.9,
+                 seen_threshold: float = 0.8, lambda_node: float = 0.1, lambda_p: float = 0.5,
+                 lambda_d: float = 0.001, render_mode: str | None = None) -> None:
+        if visibility_update not in VISIBILITY_MODES:
+            raise ValueError(
+                f"visibility_update={visibility_update!r}: expected one of {VISIBILITY_MODES}"
+            )
+        if scene_sampling not in ("random", "cycle"):
+            raise ValueError(f"scene_sampling={scene_sampling!r}: expected 'random' or 'cycle'")
+        if int(max_steps) < 1:
+            raise ValueError(f"max_steps={max_steps!r}: expected a positive integer")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
+        self.scenes: list[Scene] = resolve_scenes(scenes)
+        self._by_name = {s.name: s for s in self.scenes}
+        self.layout = GraphLayout(max_nodes, max_edges)
+        for s in self.scenes:
+            self.layout.check(s)
+        self.max_steps = int(max_steps)
+        self.visibility_update = visibility_update
+        self.scene_sampling = scene_sampling
+        self.reward_config = RewardConfig(lambda_node, lambda_p, lambda_d, float(step_penalty),
+                                          alpha, seen_threshold)
+        h, w = (image_size, image_size) if isinstance(image_size, int) else image_size
+        self.camera = CameraConfig(width=int(w), height=int(h), fov_deg=float(fov_deg),
+                                   camera_height=float(camera_height))
+        self.observe_rgb, self.observe_depth = bool(observe_rgb), bool(observe_depth)
+        self.render_mode = render_mode
+        self.action_space = spaces.MultiDiscrete([len(MOVES), len(ROTATIONS)])
+        obs_spaces: dict[str, spaces.Space] = {}
+        if self.observe_rgb:
+            obs_spaces["rgb"] = spaces.Box(0, 255, (3, int(h), int(w)), np.uint8)
+        if self.observe_depth:
+            obs_spaces["depth"] = spaces.Box(0.0, self.camera.max_depth, (1, int(h), int(w)),
+                                             np.float32)
+        obs_spaces.update(self.layout.spaces("lssg"))
+        obs_spaces.update(self.layout.spaces("gssg"))
+        obs_spaces["last_action"] = spaces.Discrete(N_ACTIONS + 1)
+        obs_spaces["pose"] = spaces.Box(
+            np.array([-POSITION_LIMIT, -POSITION_LIMIT, -1, -1], np.float32),
+            np.array([POSITION_LIMIT, POSITION_LIMIT, 1, 1], np.float32), dtype=np.float32,
+        )
+        self.observation_space = spaces.Dict(obs_spaces)
+        # Per-scene caches of pose-only data (read-only, shared by every episode).
+        self._pose_edges: dict[str, dict[int, np.ndarray]] = {s.name: {} for s in self.scenes}
+        self._lssg: dict[tuple[str, int], dict[str, np.ndarray]] = {}
+        self._boxes = {s.name: (s.aabb_center - s.aabb_size / 2, s.aabb_center + s.aabb_size / 2)
+                       for s in self.scenes}
+        self._cycle: list[int] = []
+        self.scene: Scene = self.scenes[0]
+        self.state: GraphState | None = None
+
+    # -- Gymnasium API ------------------------------------------------------------------------
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Start an episode. ``options``: ``{"scene": name, "pose": (x, z, heading_deg)}``,
+        each optional; otherwise the scene is drawn by ``scene_sampling`` and the pose uniformly
+        from the scene's reachable poses, reproducibly from ``seed``."""
+        super().reset(seed=seed)
+        options = dict(options or {})
+        unknown = set(options) - {"scene", "pose"}
+        if unknown:
+            raise ValueError(f"reset options {sorted(unknown)} unknown: expected 'scene', 'pose'")
+        if "scene" in options:
+            name = str(options["scene"])
+            if name not in self._by_name:
+                raise ValueError(f"scene {name!r} is not in this env's scenes "
+                                 f"{sorted(self._by_name)}")
+            self.scene = self._by_name[name]
+        else:
+            self.scene = self._draw_scene()
+        if options.get("pose") is not None:
+            pose = tuple(options["pose"])
+            if len(pose) != 3:
+                raise ValueError(f"reset pose {pose!r}: expected (x, z, heading_deg)")
+            pose_index = self.scene.pose_index(*pose)  # ValueError if not reachable
+        else:
+            pose_index = int(self.np_random.integers(self.scene.n_poses))
+        self._pose_index = pose_index
+        p, self._heading = divmod(pose_index, N_HEADINGS)
+        self._cell = self.scene.cell(*self.scene.grid_xz[p])
+        self.state = GraphState(self.scene, self.reward_config, self.visibility_update,
+                                self._pose_edges[self.scene.name])
+        self.state.integrate(pose_index)
+        self._score = self.state.score()
+        self._last_action = START_ACTION
+        self._done = False
+        self._moves_tried = self._moves_ok = 0
+        self._return = 0.0
+        self.trajectory: list[tuple[float, float, int]] = [self.scene.pose(pose_index)]
+        return self._observation(), self._info(move_success=True)
+
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
+        if self.state is None or self._done:
+            raise RuntimeError("ESSGGEnv.step() called before reset() or after the episode ended")
+        move, rotate = self._check_action(action)
+        ok = True
+        if move:
+            self._moves_tried += 1
+            dx, dz = _AHEAD[(self._heading + _MOVE_OFFSET[move]) % N_HEADINGS]
+            target = (self._cell[0] + dx, self._cell[1] + dz)
+            p = self.scene.position_index_of_cell(target)
+            ok = p >= 0
+            if ok:
+                self._cell = target
+                self._moves_ok += 1
+        p = self.scene.position_index_of_cell(self._cell)
+        self._heading = (self._heading + _ROTATE_DELTA[rotate]) % N_HEADINGS
+        self._pose_index = p * N_HEADINGS + self._heading
+        self.state.advance(self._pose_index)
+        score = self.state.score()
+        reward = score - self._score
+        self._score = score
+        self._return += reward
+        self._last_action = encode_action(move, rotate)
+        self.trajectory.append(self.scene.pose(self._pose_index))
+        terminated = move == 0 and rotate == 0
+        truncated = not terminated and self.state.t >= self.max_steps
+        self._done = terminated or truncated
+        info = self._info(move_success=ok)
+        if self._done:
+            info["episode_metrics"] = self.episode_metrics()
+        return self._observation(), float(reward), terminated, truncated, info
+
+    def render(self) -> np.ndarray | None:
+        """Egocentric (H, W, 3) uint8 image of the current pose (``render_mode="rgb_array"``)."""
+        if self.render_mode != "rgb_array" or self.state is None:
+            return None
+        return np.ascontiguousarray(self._views()[0].transpose(1, 2, 0))
+
+    # -- metrics ------------------------------------------------------------------------------
+    def episode_metrics(self) -> dict[str, float]:
+        """Per-episode figures: ``node_recall`` (eq. 20), ``steps``, ``steps_for_score_1``
+        (eq. 22 for this episode), ``edge_recall``, ``path_length`` (m), ``move_success_rate``
+        (successful / attempted moves, 1.0 when no move was attempted), ``return`` (Σ r_t)."""
+        from sb3_essgg.metrics import steps_for_score_1
+
+        st = self.state
+        return {
+            "node_recall": st.node_recall,
+            "steps": float(st.t),
+            "steps_for_score_1": steps_for_score_1(st.t, st.node_recall),
+            "edge_recall": st.edge_recall,
+            "path_length": self._moves_ok * self.scene.grid_size,
+            "move_success_rate": self._moves_ok / self._moves_tried if self._moves_tried else 1.0,
+            "return": self._return,
+        }
+
+    def top_down(self, path: str | os.PathLike | None = None, title: str | None = None
+                 ) -> np.ndarray:
+        """Floor plan with objects (seen in green) and this episode's path; PNG if ``path``."""
+        from sb3_essgg.scenes.top_down import top_down
+
+        lo, hi = self._boxes[self.scene.name]
+        return top_down(lo, hi, self.scene.object_types, self.scene.grid_xz, self.trajectory,
+                        seen=self.state.seen_mask(), path=path,
+                        title=title or f"{self.scene.name}  recall {self.state.node_recall:.2f}")
+
+    # -- internals ----------------------------------------------------------------------------
+    def _draw_scene(self) -> Scene:
+        if self.scene_sampling == "random":
+            return self.scenes[int(self.np_random.integers(len(self.scenes)))]
+        if not self._cycle:
+            self._cycle = self.np_random.permutation(len(self.scenes)).tolist()
+        return self.scenes[self._cycle.pop(0)]
+
+    def _check_action(self, action: Any) -> tuple[int, int]:
+        a = np.asarray(action)
+        if a.shape != (2,) or a.dtype.kind not in "iu":
+            raise ValueError(
+                f"action {action!r}: expected 2 integers (move ∈ [0, 4], rotate ∈ [0, 2]) as in "
+                f"MultiDiscrete([5, 3]); got shape {a.shape}, dtype {a.dtype}"
+            )
+        move, rotate = int(a[0]), int(a[1])
+        if not (0 <= move < len(MOVES) and 0 <= rotate < len(ROTATIONS)):
+            raise ValueError(
+                f"action {action!r}: move must be in [0, 4] {MOVES} and rotate in [0, 2] "
+                f"{ROTATIONS}"
+            )
+        return move, rotate
+
+    def _views(self) -> tuple[np.ndarray, np.ndarray]:
+        """(rgb (3, H, W) uint8, depth (1, H, W) float32) of the current pose, cached. Depth is
+        kept only when observed (else a (0,) placeholder) so the cache holds twice the poses."""
+        scene, pose, keep_depth = self.scene, self._pose_index, self.observe_depth
+
+        def draw() -> tuple[np.ndarray, np.ndarray]:
+            x, z, heading = scene.pose(pose)
+            lo, hi = self._boxes[scene.name]
+            rgb, depth = render_view(lo, hi, scene.object_types, x, z, heading, self.camera)
+            rgb = np.ascontiguousarray(rgb.transpose(2, 0, 1))
+            return rgb, (depth[None] if keep_depth else np.zeros(0, np.float32))
+
+        key = (scene.source or scene.name, pose, self.camera, keep_depth)
+        return _RENDER_CACHE.get_or_render(key, draw)
+
+    def _lssg_arrays(self) -> dict[str, np.ndarray]:
+        key = (self.scene.name, self._pose_index)
+        cached = self._lssg.get(key)
+        if cached is None:
+            objs, vals = self.scene.visible(self._pose_index)
+            slot_of = np.zeros(self.scene.n_objects, dtype=np.int64)
+            slot_of[objs] = np.arange(len(objs))
+            cached = self.layout.encode("lssg", self.scene, objs, vals,
+                                        self.state.lssg_edges(self._pose_index), slot_of)
+            self._lssg[key] = cached
+        return cached
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        st = self.state
+        obs: dict[str, np.ndarray] = {}
+        if self.observe_rgb or self.observe_depth:
+            rgb, depth = self._views()  # read-only cache entries: hand out copies
+            if self.observe_rgb:
+                obs["rgb"] = rgb.copy()
+            if self.observe_depth:
+                obs["depth"] = depth.copy()
+        for k, v in self._lssg_arrays().items():
+            obs[k] = v.copy()
+        nodes = np.asarray(st.node_order, dtype=np.int64)
+        obs.update(self.layout.encode("gssg", self.scene, nodes, st.V[nodes],
+                                      np.asarray(st.edge_order, dtype=np.int64), st.slot))
+        obs["last_action"] = np.int64(self._last_action)
+        x, z = self.scene.grid_xz[self._pose_index // N_HEADINGS]
+        rad = np.deg2rad(self._heading * 90.0)
+        obs["pose"] = np.array([x, z, np.sin(rad), np.cos(rad)], dtype=np.float32)
+        return obs
+
+    def _info(self, move_success: bool) -> dict[str, Any]:
+        return {
+            "node_recall": self.state.node_recall,
+            "edge_recall": self.state.edge_recall,
+            "steps": self.state.t,
+            "move_success": bool(move_success),
+            "scene": self.scene.name,
+            "pose": self.scene.pose(self._pose_index),
+        }

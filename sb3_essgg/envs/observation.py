@@ -1,0 +1,116 @@
+"""Fixed-shape, padded encoding of scene graphs for a Gymnasium ``Dict`` observation.
+
+SB3 cannot take ``spaces.Graph``, so each graph (``"lssg"`` local, ``"gssg"`` global) becomes six
+padded arrays plus masks, with capacities ``max_nodes`` / ``max_edges``:
+
+=====================  =======  ===============  =========================================
+key                    dtype    shape            meaning
+=====================  =======  ===============  =========================================
+``{g}_node_types``     int64    (max_nodes,)     object type index (``OBJECT_TYPES``), 0 pad
+``{g}_node_features``  float32  (max_nodes, 4)   x, y, z (m, world frame), visibility [0,1]
+``{g}_node_mask``      int8     (max_nodes,)     1 = real node, 0 = padding
+``{g}_edge_index``     int64    (2, max_edges)   [source; target] node slots, 0 pad
+``{g}_edge_types``     int64    (max_edges,)     relation index (``RELATION_TYPES``), 0 pad
+``{g}_edge_mask``      int8     (max_edges,)     1 = real edge, 0 = padding
+=====================  =======  ===============  =========================================
+
+Node slots: LSSG nodes in the order AI2-THOR listed them for the pose; GSSG nodes in order of
+first sighting. Real nodes/edges always occupy the leading slots. Visibility is ``v`` of the
+current view in the LSSG and the aggregated ``V`` (eq. 15) in the GSSG.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from gymnasium import spaces
+
+from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES, Scene
+
+#: Bound on |x|, |y|, |z| in metres declared in the observation space (AI2-THOR rooms are < 15 m).
+POSITION_LIMIT = 50.0
+NODE_FEATURES = ("x", "y", "z", "visibility")
+
+
+@dataclass(frozen=True)
+class GraphLayout:
+    """Capacities of the padded graphs. Defaults fit every shipped scene (≤ 85 objects, ≤ 70
+    visible at once, ≤ 164 relations); :meth:`check` names a scene that does not fit."""
+
+    max_nodes: int = 96
+    max_edges: int = 192
+
+    def check(self, scene: Scene) -> None:
+        if scene.n_objects > self.max_nodes:
+            raise ValueError(
+                f"scene {scene.name!r} has {scene.n_objects} objects but max_nodes="
+                f"{self.max_nodes}; pass a larger max_nodes"
+            )
+        if scene.n_edges > self.max_edges:
+            raise ValueError(
+                f"scene {scene.name!r} has {scene.n_edges} relations but max_edges="
+                f"{self.max_edges}; pass a larger max_edges"
+            )
+
+    def spaces(self, prefix: str) -> dict[str, spaces.Space]:
+        n, e = self.max_nodes, self.max_edges
+        low = np.array([-POSITION_LIMIT] * 3 + [0.0], dtype=np.float32)
+        high = np.array([POSITION_LIMIT] * 3 + [1.0], dtype=np.float32)
+        return {
+            f"{prefix}_node_types": spaces.Box(0, len(OBJECT_TYPES) - 1, (n,), np.int64),
+            f"{prefix}_node_features": spaces.Box(
+                np.tile(low, (n, 1)), np.tile(high, (n, 1)), dtype=np.float32
+            ),
+            f"{prefix}_node_mask": spaces.Box(0, 1, (n,), np.int8),
+            f"{prefix}_edge_index": spaces.Box(0, n - 1, (2, e), np.int64),
+            f"{prefix}_edge_types": spaces.Box(0, len(RELATION_TYPES) - 1, (e,), np.int64),
+            f"{prefix}_edge_mask": spaces.Box(0, 1, (e,), np.int8),
+        }
+
+    def encode(self, prefix: str, scene: Scene, nodes: np.ndarray, visibility: np.ndarray,
+               edges: np.ndarray, slot_of: np.ndarray) -> dict[str, np.ndarray]:
+        """Padded arrays of a graph (new arrays, never views of shared state).
+
+        Args:
+            nodes: (K,) scene node indices in slot order.
+            visibility: (K,) visibility per slot.
+            edges: (L,) scene edge indices in edge order.
+            slot_of: (N,) slot of each scene node (only entries of ``nodes`` are read).
+        """
+        k, m = len(nodes), len(edges)
+        types = np.zeros(self.max_nodes, dtype=np.int64)
+        feats = np.zeros((self.max_nodes, 4), dtype=np.float32)
+        mask = np.zeros(self.max_nodes, dtype=np.int8)
+        types[:k] = scene.object_types[nodes]
+        feats[:k, :3] = scene.positions[nodes]
+        feats[:k, 3] = visibility
+        mask[:k] = 1
+        eidx = np.zeros((2, self.max_edges), dtype=np.int64)
+        etype = np.zeros(self.max_edges, dtype=np.int64)
+        emask = np.zeros(self.max_edges, dtype=np.int8)
+        if m:
+            eidx[:, :m] = slot_of[scene.edges[edges]].T
+            etype[:m] = scene.edge_types[edges]
+            emask[:m] = 1
+        return {
+            f"{prefix}_node_types": types,
+            f"{prefix}_node_features": feats,
+            f"{prefix}_node_mask": mask,
+            f"{prefix}_edge_index": eidx,
+            f"{prefix}_edge_types": etype,
+            f"{prefix}_edge_mask": emask,
+        }
+
+
+def decode_graph(obs: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
+    """Unpadded view of one graph of a single (unbatched) observation: ``types`` (K,),
+    ``features`` (K, 4), ``edge_index`` (2, L), ``edge_types`` (L,)."""
+    k = int(obs[f"{prefix}_node_mask"].sum())
+    m = int(obs[f"{prefix}_edge_mask"].sum())
+    return {
+        "types": obs[f"{prefix}_node_types"][:k],
+        "features": obs[f"{prefix}_node_features"][:k],
+        "edge_index": obs[f"{prefix}_edge_index"][:, :m],
+        "edge_types": obs[f"{prefix}_edge_types"][:m],
+    }

@@ -1,0 +1,144 @@
+"""Run an agent for N episodes and report the thesis metrics per scene and overall.
+
+Usage (reference agents; trained checkpoints come with the training issue)::
+
+    python -m sb3_essgg.evaluate --agent random --scenes test --episodes 100 \
+        [--visibility-update every_step once_per_pose once_per_position] [--out logs/eval]
+
+Prints Node Recall, Mean Steps and Steps-for-Score-1 (mean ± std) per scene and overall, and
+with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import os
+from collections import defaultdict
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from tqdm import tqdm
+
+import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg.agents import AGENTS, make_agent
+from sb3_essgg.envs.graph_state import VISIBILITY_MODES
+from sb3_essgg.metrics import aggregate, recall_curve
+
+
+def run_episodes(env: gym.Env, agent: Any, n_episodes: int, seed: int | None = None,
+                 deterministic: bool = False, on_episode: Callable[[gym.Env, dict], None]
+                 | None = None, progress: bool = False) -> list[dict[str, Any]]:
+    """Play ``n_episodes`` with an SB3-style ``agent.predict`` on a single (non-vector) env.
+
+    Returns one record per episode: ``episode_metrics`` entries plus ``scene`` and ``recalls``
+    (Node Recall after 0 … T steps). ``on_episode(env, record)`` runs before the next reset.
+    """
+    records = []
+    for i in tqdm(range(n_episodes), desc="episodes", disable=not progress):
+        obs, info = env.reset(seed=seed if i == 0 else None)
+        recalls, state, start, done = [info["node_recall"]], None, np.ones(1, bool), False
+        while not done:
+            action, state = agent.predict(obs, state=state, episode_start=start,
+                                          deterministic=deterministic)
+            obs, _, terminated, truncated, info = env.step(action)
+            recalls.append(info["node_recall"])
+            start[:] = False
+            done = terminated or truncated
+        record = dict(info["episode_metrics"], scene=info["scene"], recalls=recalls)
+        if on_episode is not None:
+            on_episode(env, record)
+        records.append(record)
+    return records
+
+
+def summarise(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Aggregated metrics per scene and over all episodes (key ``"overall"``)."""
+    keys = [k for k in records[0] if k not in ("scene", "recalls")]
+    groups: dict[str, list[dict]] = defaultdict(list)
+    for r in records:
+        groups[r["scene"]].append({k: r[k] for k in keys})
+    out = {name: aggregate(eps) for name, eps in sorted(groups.items())}
+    out["overall"] = aggregate([{k: r[k] for k in keys} for r in records])
+    return out
+
+
+def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "w") -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    with open(tmp, mode, newline="" if "b" not in mode else None) as fh:
+        write(fh)
+    os.replace(tmp, path)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(description="Evaluate an agent on ESSGG-v0.")
+    parser.add_argument("--agent", choices=sorted(AGENTS), default="random")
+    parser.add_argument("--stop-prob", type=float, default=1 / 15)
+    parser.add_argument("--spin-steps", type=int, default=8)
+    parser.add_argument("--scenes", nargs="+", default=["test"],
+                        help="split name(s) (train/test/all), scene names or .scene.npz paths")
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--max-steps", type=int, default=40)
+    parser.add_argument("--step-penalty", type=float, default=0.014)
+    parser.add_argument("--visibility-update", nargs="+", default=["every_step"],
+                        choices=VISIBILITY_MODES)
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--deterministic", action="store_true")
+    parser.add_argument("--out", type=Path, help="folder for metrics.json/csv and PNGs")
+    parser.add_argument("--plots", type=int, default=3, help="top-down PNGs per setting")
+    args = parser.parse_args(argv)
+
+    scenes = args.scenes[0] if len(args.scenes) == 1 else args.scenes
+    kwargs = {"stop_prob": args.stop_prob}
+    if args.agent == "spin":
+        kwargs["spin_steps"] = args.spin_steps
+    results: dict[str, Any] = {}
+    rows = []
+    for mode in args.visibility_update:
+        agent = make_agent(args.agent, seed=args.seed, **kwargs)
+        env = gym.make("ESSGG-v0", scenes=scenes, max_steps=args.max_steps,
+                       step_penalty=args.step_penalty, visibility_update=mode, observe_rgb=False)
+        plot_dir = args.out / f"{args.agent}_{mode}" if args.out else None
+        if plot_dir:
+            plot_dir.mkdir(parents=True, exist_ok=True)
+
+        def plot(e: gym.Env, record: dict, _dir: Path | None = plot_dir) -> None:
+            n = len(list(_dir.glob("*.png"))) if _dir else args.plots
+            if n < args.plots:
+                e.unwrapped.top_down(_dir / f"episode{n}_{record['scene']}.png")
+
+        records = run_episodes(env, agent, args.episodes, seed=args.seed,
+                               deterministic=args.deterministic, on_episode=plot, progress=True)
+        summary = summarise(records)
+        curve = recall_curve([r["recalls"] for r in records], args.max_steps)
+        results[mode] = {"agent": repr(agent), "summary": summary, "recall_curve": curve.tolist()}
+        print(f"\n{args.agent} agent ({agent!r}), visibility_update={mode}, "
+              f"{args.episodes} episodes")
+        print(f"{'scene':<12} {'NodeRecall':>16} {'MeanSteps':>16} {'StepsForScore1':>15}")
+        for name, m in summary.items():
+            print(f"{name:<12} {m['node_recall_mean']:>8.3f} ± {m['node_recall_std']:<5.3f} "
+                  f"{m['mean_steps']:>8.2f} ± {m['steps_std']:<5.2f} "
+                  f"{m['steps_for_score_1']:>15.2f}")
+            rows.append({"agent": args.agent, "visibility_update": mode, "scene": name,
+                         **{k: v for k, v in m.items()}})
+        env.close()
+    if args.out:
+        args.out.mkdir(parents=True, exist_ok=True)
+        _atomic_write(args.out / "metrics.json", lambda fh: json.dump(results, fh, indent=2))
+
+        def write_csv(fh: Any) -> None:
+            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+            w.writeheader()
+            w.writerows(rows)
+
+        _atomic_write(args.out / "metrics.csv", write_csv)
+        print(f"wrote {args.out / 'metrics.json'} and metrics.csv")
+    return results
+
+
+if __name__ == "__main__":
+    main()
