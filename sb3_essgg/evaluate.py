@@ -103,13 +103,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         env = gym.make("ESSGG-v0", scenes=scenes, max_steps=args.max_steps,
                        step_penalty=args.step_penalty, visibility_update=mode, observe_rgb=False)
         plot_dir = args.out / f"{args.agent}_{mode}" if args.out else None
-        if plot_dir:
-            plot_dir.mkdir(parents=True, exist_ok=True)
+        plotted: list[Path] = []
 
-        def plot(e: gym.Env, record: dict, _dir: Path | None = plot_dir) -> None:
-            n = len(list(_dir.glob("*.png"))) if _dir else args.plots
-            if n < args.plots:
-                e.unwrapped.top_down(_dir / f"episode{n}_{record['scene']}.png")
+        def plot(e: gym.Env, record: dict, _dir: Path | None = plot_dir,
+                 _done: list[Path] = plotted) -> None:
+            if _dir is not None and len(_done) < args.plots:
+                _done.append(_dir / f"episode{len(_done)}_{record['scene']}.png")
+                e.unwrapped.top_down(_done[-1])
 
         records = run_episodes(env, agent, args.episodes, seed=args.seed,
                                deterministic=args.deterministic, on_episode=plot, progress=True)
