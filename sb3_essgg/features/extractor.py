@@ -1,0 +1,111 @@
+"""``ESSGGExtractor``: the thesis's multi-modal feature encoder (6.2.1) as an SB3 extractor.
+
+Per step, from the ``ESSGG-v0`` Dict observation (as preprocessed by SB3: Boxes as float,
+``last_action`` one-hot, ``rgb`` scaled to [0, 1] by the policy's ``normalize_images``):
+
+* vision — torchvision ResNet18 without its head + a linear projection → ``vision_dim`` (512);
+  ImageNet-normalised input; ``vision="finetune"`` (trained end to end, thesis), ``"frozen"``
+  (backbone fixed and in eval mode) or ``"none"`` (no image stream; the env may then drop
+  ``rgb`` with ``observe_rgb=False``);
+* last action — a learned embedding of the 16 values (START included) → ``action_dim`` (32),
+  applied to SB3's one-hot encoding (a bias-free linear layer on a one-hot *is* an embedding);
+* LSSG and GSSG — two :class:`GraphEncoder` with separate weights → 2·``graph_hidden`` each.
+
+``features_dim`` = 512 + 32 + 512 + 512 = 1568 with the thesis sizes (1056 without vision).
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+from sb3_essgg.features.graph_encoder import GraphEncoder
+
+VISION_MODES = ("finetune", "frozen", "none")
+IMAGENET_MEAN = (0.485, 0.456, 0.406)
+IMAGENET_STD = (0.229, 0.224, 0.225)
+RESNET18_FILE = "resnet18-f37072fd.pth"  # torchvision's ImageNet weights, in the torch cache
+GRAPH_KEYS = ("node_types", "node_features", "node_mask", "edge_index", "edge_types",
+              "edge_mask")
+
+
+def resnet18_backbone(weights: str | os.PathLike | None = None) -> nn.Module:
+    """ResNet18 without its classification head: (B, 3, H, W) → (B, 512).
+
+    ImageNet weights come from ``weights`` (a state-dict file) or torchvision's file in the
+    torch hub cache; without either, a single warning and random initialisation (nothing is
+    downloaded).
+    """
+    from torchvision.models import resnet18
+
+    net = resnet18(weights=None)
+    path = weights or os.path.join(torch.hub.get_dir(), "checkpoints", RESNET18_FILE)
+    if os.path.isfile(path):
+        net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+    elif weights is not None:
+        raise FileNotFoundError(f"vision_weights={str(weights)!r} does not exist")
+    else:
+        warnings.warn(f"ResNet18 ImageNet weights not found at {path}; using random "
+                      "initialisation (pass vision_weights=PATH to load them)", stacklevel=2)
+    net.fc = nn.Identity()
+    return net
+
+
+class ESSGGExtractor(BaseFeaturesExtractor):
+    """SB3 features extractor for ``ESSGG-v0`` observations → (B, features_dim).
+
+    Args:
+        observation_space: the env's Dict space.
+        vision: ``"finetune"`` | ``"frozen"`` | ``"none"``.
+        vision_weights: optional path of ResNet18 ImageNet weights.
+        vision_dim, action_dim, graph_hidden, graph_heads, graph_layers: stream sizes.
+    """
+
+    def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",
+                 vision_weights: str | None = None, vision_dim: int = 512,
+                 action_dim: int = 32, graph_hidden: int = 256, graph_heads: int = 4,
+                 graph_layers: int = 2) -> None:
+        if vision not in VISION_MODES:
+            raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
+        if vision != "none" and "rgb" not in observation_space.spaces:
+            raise ValueError(f"vision={vision!r} needs the 'rgb' observation; create the env "
+                             "with observe_rgb=True or use vision='none'")
+        n_actions = observation_space["last_action"].n
+        dim = action_dim + 2 * 2 * graph_hidden + (vision_dim if vision != "none" else 0)
+        super().__init__(observation_space, features_dim=dim)
+        self.vision = vision
+        if vision != "none":
+            self.backbone = resnet18_backbone(vision_weights)
+            if vision == "frozen":
+                self.backbone.requires_grad_(False)
+            self.vision_proj = nn.Linear(512, vision_dim)
+            self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1))
+            self.register_buffer("std", torch.tensor(IMAGENET_STD).view(1, 3, 1, 1))
+        self.action_embedding = nn.Linear(n_actions, action_dim, bias=False)
+        self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
+        self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
+
+    def train(self, mode: bool = True) -> ESSGGExtractor:
+        super().train(mode)
+        if self.vision == "frozen":
+            self.backbone.eval()  # frozen also means fixed BatchNorm statistics
+        return self
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        parts = []
+        if self.vision != "none":
+            img = (observations["rgb"] - self.mean) / self.std
+            with torch.set_grad_enabled(self.vision == "finetune" and torch.is_grad_enabled()):
+                feats = self.backbone(img)
+            parts.append(self.vision_proj(feats))
+        # SB3 one-hot encodes Discrete; rollout buffers give (B, 1, 16), predict (B, 16).
+        batch = observations["pose"].shape[0]
+        parts.append(self.action_embedding(observations["last_action"].float().reshape(batch, -1)))
+        for name, enc in (("lssg", self.lssg), ("gssg", self.gssg)):
+            parts.append(enc(*(observations[f"{name}_{k}"] for k in GRAPH_KEYS)))
+        return torch.cat(parts, dim=1)

@@ -1,0 +1,119 @@
+"""Graph encoder and ESSGGExtractor: batching, padding, empty graphs, SB3 round trip."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import A2C
+from stable_baselines3.common.preprocessing import preprocess_obs
+from torch_geometric.nn import HGTConv
+
+import sb3_essgg  # noqa: F401
+from sb3_essgg.features import ESSGGExtractor, FastHGTConv, GraphEncoder
+from sb3_essgg.features.extractor import GRAPH_KEYS
+
+
+def _observations(n: int = 8) -> tuple[gym.Env, list[dict]]:
+    env = gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False)
+    obs, _ = env.reset(seed=0, options={"pose": (-1.0, 1.0, 0)})  # one object, no edges
+    out = [obs]
+    for a in [(1, 2), (1, 2), (0, 2), (1, 0), (2, 1), (1, 2), (0, 1)][: n - 1]:
+        obs, *_ = env.step(np.array(a))
+        out.append(obs)
+    return env, out
+
+
+def _graph_batch(obs_list: list[dict], prefix: str) -> list[torch.Tensor]:
+    return [torch.as_tensor(np.stack([o[f"{prefix}_{k}"] for o in obs_list])).float()
+            for k in GRAPH_KEYS]
+
+
+def test_fast_hgt_equals_pyg_hgt():
+    torch.manual_seed(0)
+    meta = (["o"], [("o", f"r{i}", "o") for i in range(5)])
+    ref, fast = HGTConv(32, 32, meta, heads=4), FastHGTConv(32, 32, meta, heads=4)
+    for p in ref.parameters():
+        torch.nn.init.normal_(p)
+    fast.load_state_dict(ref.state_dict())
+    x = torch.randn(30, 32)
+    edges = {("o", f"r{i}", "o"): torch.randint(0, 30, (2, 25)) for i in (0, 3, 4)}
+    out = fast({"o": x}, edges)["o"]
+    torch.testing.assert_close(out, ref({"o": x}, edges)["o"], atol=1e-5, rtol=1e-5)
+    other = {k: v.flip(0) for k, v in edges.items()}
+    assert (fast({"o": x}, other)["o"] - out).abs().max() > 1e-3  # edges matter
+
+
+def test_batched_equals_per_sample_and_padding_is_ignored():
+    torch.manual_seed(0)
+    _, obs = _observations()
+    enc = GraphEncoder(hidden=64, heads=4).eval()
+    with torch.no_grad():
+        for g in ("lssg", "gssg"):
+            batched = enc(*_graph_batch(obs, g))
+            single = torch.cat([enc(*_graph_batch([o], g)) for o in obs])
+            torch.testing.assert_close(batched, single, atol=1e-5, rtol=1e-5)
+            noisy = []
+            for o in obs:  # garbage in every padded slot must not change anything
+                o = {k: v.copy() for k, v in o.items()}
+                k, m = int(o[f"{g}_node_mask"].sum()), int(o[f"{g}_edge_mask"].sum())
+                o[f"{g}_node_types"][k:] = 7
+                o[f"{g}_node_features"][k:] = 3.0
+                o[f"{g}_edge_index"][:, m:] = np.arange(o[f"{g}_edge_index"].shape[1] - m) % 5
+                o[f"{g}_edge_types"][m:] = 2
+                noisy.append(o)
+            torch.testing.assert_close(enc(*_graph_batch(noisy, g)), batched, atol=1e-5,
+                                       rtol=1e-5)
+    assert batched.shape == (len(obs), 128)
+    assert not torch.allclose(batched[0], batched[-1])
+
+
+def test_empty_graphs_give_defined_vectors():
+    _, obs = _observations(2)
+    empty = {k: np.zeros_like(v) for k, v in obs[0].items()}
+    enc = GraphEncoder(hidden=32, heads=4)
+    out = enc(*_graph_batch([empty, obs[1], empty], "gssg"))
+    assert torch.isfinite(out).all() and out[0].abs().sum() == 0
+    out.sum().backward()  # gradients flow through the non-empty sample
+    assert all(torch.isfinite(p.grad).all() for p in enc.parameters() if p.grad is not None)
+
+
+@pytest.mark.filterwarnings("ignore:ResNet18 ImageNet weights")
+def test_extractor_dimensions_and_modes():
+    env = gym.make("ESSGG-v0", scenes="FloorPlan1", image_size=64)
+    space = env.observation_space
+    obs, _ = env.reset(seed=0)
+    batch = preprocess_obs({k: torch.as_tensor(np.asarray(v))[None] for k, v in obs.items()},
+                           space)
+    full = ESSGGExtractor(space)
+    assert full.features_dim == 1568 and full(batch).shape == (1, 1568)
+    frozen = ESSGGExtractor(space, vision="frozen").train()
+    assert not frozen.backbone.training and not any(
+        p.requires_grad for p in frozen.backbone.parameters())
+    none = ESSGGExtractor(space, vision="none", graph_hidden=64)
+    assert none.features_dim == 32 + 4 * 64
+    with pytest.raises(ValueError, match="vision"):
+        ESSGGExtractor(space, vision="blind")
+    with pytest.raises(FileNotFoundError, match="vision_weights"):
+        ESSGGExtractor(space, vision_weights="/no/such/resnet.pth")
+    with pytest.warns(UserWarning, match="random initialisation"):
+        ESSGGExtractor(space, vision="frozen")
+
+
+def test_a2c_learns_saves_and_reloads_identically(tmp_path):
+    kwargs = {"scenes": ["FloorPlan4"], "observe_rgb": False}
+    env = gym.make("ESSGG-v0", **kwargs)
+    model = A2C("MultiInputPolicy", env, n_steps=8, seed=0, device="cpu",
+                policy_kwargs={"features_extractor_class": ESSGGExtractor,
+                               "features_extractor_kwargs": {"vision": "none",
+                                                             "graph_hidden": 32}})
+    model.learn(64)
+    model.save(tmp_path / "a2c.zip")
+    loaded = A2C.load(tmp_path / "a2c.zip", env=gym.make("ESSGG-v0", **kwargs), device="cpu")
+    _, obs = _observations(5)
+    obs = [{k: v for k, v in o.items()} for o in obs]
+    for o in obs:
+        a1, _ = model.predict(o, deterministic=True)
+        a2, _ = loaded.predict(o, deterministic=True)
+        np.testing.assert_array_equal(a1, a2)
