@@ -13,7 +13,6 @@ from torch import nn
 from torch_geometric.nn import AttentionalAggregation
 
 from sb3_essgg.features.hgt import FastHGTConv
-
 from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES
 
 NODE = "object"
