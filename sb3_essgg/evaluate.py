@@ -1,9 +1,15 @@
 """Run an agent for N episodes and report the thesis metrics per scene and overall.
 
-Usage (reference agents; trained checkpoints come with the training issue)::
+Usage::
 
+    python -m sb3_essgg.evaluate --algo a2c -f logs [--exp-id N] [--load-best] \
+        --scenes test --episodes 100 [--deterministic] [--out logs/eval]
     python -m sb3_essgg.evaluate --agent random --scenes test --episodes 100 \
         [--visibility-update every_step once_per_pose once_per_position] [--out logs/eval]
+
+A checkpoint runs in an env built with its training ``env_kwargs`` (observation layout), with
+``scenes`` and ``max_steps`` from the command line, and ``visibility_update`` / ``step_penalty``
+too when given.
 
 Prints Node Recall, Mean Steps and Steps-for-Score-1 (mean ± std) per scene and overall, and
 with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting.
@@ -77,15 +83,18 @@ def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "w") -> 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description="Evaluate an agent on ESSGG-v0.")
     parser.add_argument("--agent", choices=sorted(AGENTS), default="random")
+    parser.add_argument("--algo", help="evaluate a zoo checkpoint of this algorithm instead")
+    parser.add_argument("-f", "--folder", default="logs", help="zoo log folder")
+    parser.add_argument("--exp-id", type=int, default=0, help="experiment id (0: latest)")
+    parser.add_argument("--load-best", action="store_true")
     parser.add_argument("--stop-prob", type=float, default=1 / 15)
     parser.add_argument("--spin-steps", type=int, default=8)
     parser.add_argument("--scenes", nargs="+", default=["test"],
                         help="split name(s) (train/test/all), scene names or .scene.npz paths")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--max-steps", type=int, default=40)
-    parser.add_argument("--step-penalty", type=float, default=0.014)
-    parser.add_argument("--visibility-update", nargs="+", default=["every_step"],
-                        choices=VISIBILITY_MODES)
+    parser.add_argument("--step-penalty", type=float)
+    parser.add_argument("--visibility-update", nargs="+", choices=VISIBILITY_MODES)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--deterministic", action="store_true")
     parser.add_argument("--out", type=Path, help="folder for metrics.json/csv and PNGs")
@@ -93,16 +102,31 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = parser.parse_args(argv)
 
     scenes = args.scenes[0] if len(args.scenes) == 1 else args.scenes
-    kwargs = {"stop_prob": args.stop_prob}
-    if args.agent == "spin":
-        kwargs["spin_steps"] = args.spin_steps
+    base_kwargs: dict[str, Any] = {"observe_rgb": False}
+    if args.algo:
+        from sb3_essgg.checkpoints import load_model
+
+        model, base_kwargs, path = load_model(args.algo, args.folder, args.exp_id,
+                                              args.load_best)
+        print(f"loaded {path}")
+        label = args.algo
+    else:
+        label = args.agent
+    modes = args.visibility_update or [base_kwargs.get("visibility_update", "every_step")]
     results: dict[str, Any] = {}
     rows = []
-    for mode in args.visibility_update:
-        agent = make_agent(args.agent, seed=args.seed, **kwargs)
-        env = gym.make("ESSGG-v0", scenes=scenes, max_steps=args.max_steps,
-                       step_penalty=args.step_penalty, visibility_update=mode, observe_rgb=False)
-        plot_dir = args.out / f"{args.agent}_{mode}" if args.out else None
+    for mode in modes:
+        if args.algo:
+            agent = model
+        else:
+            extra = {"spin_steps": args.spin_steps} if args.agent == "spin" else {}
+            agent = make_agent(args.agent, seed=args.seed, stop_prob=args.stop_prob, **extra)
+        env_kwargs = {**base_kwargs, "scenes": scenes, "max_steps": args.max_steps,
+                      "visibility_update": mode}
+        if args.step_penalty is not None:
+            env_kwargs["step_penalty"] = args.step_penalty
+        env = gym.make("ESSGG-v0", **env_kwargs)
+        plot_dir = args.out / f"{label}_{mode}" if args.out else None
         plotted: list[Path] = []
 
         def plot(e: gym.Env, record: dict, _dir: Path | None = plot_dir,
@@ -115,15 +139,16 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                                deterministic=args.deterministic, on_episode=plot, progress=True)
         summary = summarise(records)
         curve = recall_curve([r["recalls"] for r in records], args.max_steps)
-        results[mode] = {"agent": repr(agent), "summary": summary, "recall_curve": curve.tolist()}
-        print(f"\n{args.agent} agent ({agent!r}), visibility_update={mode}, "
+        results[mode] = {"agent": repr(agent) if not args.algo else str(path),
+                         "summary": summary, "recall_curve": curve.tolist()}
+        print(f"\n{label} ({results[mode]['agent']}), visibility_update={mode}, "
               f"{args.episodes} episodes")
         print(f"{'scene':<12} {'NodeRecall':>16} {'MeanSteps':>16} {'StepsForScore1':>15}")
         for name, m in summary.items():
             print(f"{name:<12} {m['node_recall_mean']:>8.3f} ± {m['node_recall_std']:<5.3f} "
                   f"{m['mean_steps']:>8.2f} ± {m['steps_std']:<5.2f} "
                   f"{m['steps_for_score_1']:>15.2f}")
-            rows.append({"agent": args.agent, "visibility_update": mode, "scene": name,
+            rows.append({"agent": label, "visibility_update": mode, "scene": name,
                          **{k: v for k, v in m.items()}})
         env.close()
     if args.out:

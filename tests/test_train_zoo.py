@@ -1,0 +1,67 @@
+"""End to end: rl-zoo training via train.py, checkpoint, TensorBoard metrics, evaluation."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import train
+from sb3_essgg import evaluate
+from sb3_essgg.checkpoints import experiment_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = '''
+from sb3_essgg.features import ESSGGExtractor
+hyperparams = {"ESSGG-v0": {
+    "policy": "MultiInputPolicy", "n_timesteps": 1000, "n_envs": 2, "n_steps": 10,
+    "learning_rate": 1e-4, "ent_coef": 0.03, "vf_coef": 1.0, "max_grad_norm": 0.5,
+    "policy_kwargs": {"features_extractor_class": ESSGGExtractor,
+                      "features_extractor_kwargs": {"vision": "none", "graph_hidden": 32},
+                      "net_arch": [64]},
+    "env_kwargs": {"scenes": ["FloorPlan4", "FloorPlan11"], "observe_rgb": False,
+                   "step_penalty": 0.014},
+    "callback": "sb3_essgg.callbacks.EpisodeMetricsCallback",
+}}
+'''
+
+
+def test_default_config_is_this_repos_hyperparams():
+    argv = train.with_default_config(["--algo", "a2c", "--env", "ESSGG-v0"])
+    assert argv[-2:] == ["--conf-file", str(ROOT / "hyperparams" / "a2c.py")]
+    assert train.with_default_config(["--algo", "a2c", "--conf-file", "x.py"])[-1] == "x.py"
+
+
+def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
+    conf = tmp_path / "tiny_a2c.py"
+    conf.write_text(CONF)
+    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "a2c", "--env", "ESSGG-v0",
+           "-n", "300", "-f", str(tmp_path / "logs"), "--seed", "0", "--conf-file", str(conf),
+           "-tb", str(tmp_path / "tb"), "--log-interval", "1"]
+    proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    run = experiment_dir(tmp_path / "logs", "a2c")
+    assert (run / "ESSGG-v0.zip").is_file()
+
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    events = EventAccumulator(str(next((tmp_path / "tb").rglob("events.out.tfevents.*")).parent))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    assert {"essgg/node_recall", "essgg/steps", "essgg/steps_for_score_1"} <= tags, tags
+    recall = [e.value for e in events.Scalars("essgg/node_recall")]
+    assert all(0.0 <= r <= 1.0 for r in recall)
+
+    results = evaluate.main(["--algo", "a2c", "-f", str(tmp_path / "logs"), "--scenes",
+                             "FloorPlan14", "--episodes", "3", "--out", str(tmp_path / "ev")])
+    summary = results["every_step"]["summary"]["overall"]
+    assert summary["episodes"] == 3 and 0.0 <= summary["node_recall_mean"] <= 1.0
+    saved = json.loads((tmp_path / "ev" / "metrics.json").read_text())
+    assert saved["every_step"]["summary"]["overall"]["episodes"] == 3
+    assert (tmp_path / "ev" / "metrics.csv").read_text().startswith("agent,")
+    assert list((tmp_path / "ev" / "a2c_every_step").glob("*.png"))
+    with pytest.raises(FileNotFoundError, match="best_model"):
+        evaluate.main(["--algo", "a2c", "-f", str(tmp_path / "logs"), "--load-best"])
