@@ -228,6 +228,11 @@ class ESSGGEnv(gym.Env):
             return None
         return np.ascontiguousarray(self._views()[0].transpose(1, 2, 0))
 
+    @property
+    def pose_index(self) -> int:
+        """Pose index (``p * 4 + k``, see :class:`~sb3_essgg.scenes.Scene`) of the agent now."""
+        return self._pose_index
+
     # -- metrics ------------------------------------------------------------------------------
     def episode_metrics(self) -> dict[str, float]:
         """Per-episode figures: ``node_recall`` (eq. 20), ``steps``, ``steps_for_score_1``

@@ -5,8 +5,10 @@ Per step, from the ``ESSGG-v0`` Dict observation (as preprocessed by SB3: Boxes 
 
 * vision — torchvision ResNet18 without its head + a linear projection → ``vision_dim`` (512);
   ImageNet-normalised input; ``vision="finetune"`` (trained end to end, thesis), ``"frozen"``
-  (backbone fixed and in eval mode) or ``"none"`` (no image stream; the env may then drop
-  ``rgb`` with ``observe_rgb=False``);
+  (backbone fixed and in eval mode), ``"cached"`` (frozen features precomputed per pose and
+  served as ``rgb_features`` by :class:`~sb3_essgg.features.vision_cache.CachedVisionWrapper`:
+  only the projection runs) or ``"none"`` (no image stream; the env may then drop ``rgb`` with
+  ``observe_rgb=False``);
 * last action — a learned embedding of the 16 values (START included) → ``action_dim`` (32),
   applied to SB3's one-hot encoding (a bias-free linear layer on a one-hot *is* an embedding);
 * LSSG and GSSG — two :class:`GraphEncoder` with separate weights → 2·``graph_hidden`` each.
@@ -26,12 +28,19 @@ from torch import nn
 
 from sb3_essgg.features.graph_encoder import GraphEncoder
 
-VISION_MODES = ("finetune", "frozen", "none")
+VISION_MODES = ("finetune", "frozen", "cached", "none")
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 RESNET18_FILE = "resnet18-f37072fd.pth"  # torchvision's ImageNet weights, in the torch cache
 GRAPH_KEYS = ("node_types", "node_features", "node_mask", "edge_index", "edge_types",
               "edge_mask")
+
+
+def imagenet_normalize(images: torch.Tensor) -> torch.Tensor:
+    """(B, 3, H, W) in [0, 1] → normalised with the ImageNet channel statistics."""
+    mean = images.new_tensor(IMAGENET_MEAN).view(1, 3, 1, 1)
+    std = images.new_tensor(IMAGENET_STD).view(1, 3, 1, 1)
+    return (images - mean) / std
 
 
 def resnet18_backbone(weights: str | os.PathLike | None = None) -> nn.Module:
@@ -72,20 +81,22 @@ class ESSGGExtractor(BaseFeaturesExtractor):
                  graph_layers: int = 2) -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
-        if vision != "none" and "rgb" not in observation_space.spaces:
-            raise ValueError(f"vision={vision!r} needs the 'rgb' observation; create the env "
-                             "with observe_rgb=True or use vision='none'")
+        needs = "rgb_features" if vision == "cached" else "rgb"
+        if vision != "none" and needs not in observation_space.spaces:
+            hint = ("wrap the env in sb3_essgg.features.vision_cache.CachedVisionWrapper"
+                    if vision == "cached" else "create the env with observe_rgb=True")
+            raise ValueError(f"vision={vision!r} needs the {needs!r} observation: {hint}, or "
+                             "use vision='none'")
         n_actions = observation_space["last_action"].n
         dim = action_dim + 2 * 2 * graph_hidden + (vision_dim if vision != "none" else 0)
         super().__init__(observation_space, features_dim=dim)
         self.vision = vision
-        if vision != "none":
+        if vision in ("finetune", "frozen"):
             self.backbone = resnet18_backbone(vision_weights)
             if vision == "frozen":
                 self.backbone.requires_grad_(False)
+        if vision != "none":
             self.vision_proj = nn.Linear(512, vision_dim)
-            self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1))
-            self.register_buffer("std", torch.tensor(IMAGENET_STD).view(1, 3, 1, 1))
         self.action_embedding = nn.Linear(n_actions, action_dim, bias=False)
         self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
         self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
@@ -98,8 +109,10 @@ class ESSGGExtractor(BaseFeaturesExtractor):
 
     def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
         parts = []
-        if self.vision != "none":
-            img = (observations["rgb"] - self.mean) / self.std
+        if self.vision == "cached":
+            parts.append(self.vision_proj(observations["rgb_features"]))
+        elif self.vision != "none":
+            img = imagenet_normalize(observations["rgb"])
             with torch.set_grad_enabled(self.vision == "finetune" and torch.is_grad_enabled()):
                 feats = self.backbone(img)
             parts.append(self.vision_proj(feats))

@@ -1,0 +1,86 @@
+"""Cached frozen vision: features equal the backbone on the render, disk cache keyed and atomic."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from stable_baselines3.common.preprocessing import preprocess_obs
+
+import sb3_essgg  # noqa: F401
+from sb3_essgg.features import ESSGGExtractor
+from sb3_essgg.features.extractor import imagenet_normalize
+from sb3_essgg.features.vision_cache import CachedVisionWrapper, VisionFeatureCache
+from sb3_essgg.scenes import load_scene
+from sb3_essgg.scenes.render import render_view
+
+pytestmark = pytest.mark.filterwarnings("ignore:ResNet18 ImageNet weights")
+
+
+def _env(tmp_path, size=32):
+    base = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False, image_size=size)
+    return CachedVisionWrapper(base, cache_dir=str(tmp_path), batch_size=128)
+
+
+def test_features_are_the_frozen_backbone_of_the_render(tmp_path):
+    env = _env(tmp_path)
+    obs, _ = env.reset(seed=0)
+    assert "rgb" not in obs and obs["rgb_features"].shape == (512,)
+    assert env.observation_space.contains(obs)
+    base = env.unwrapped
+    scene, pose = base.scene, base.pose_index
+    lo, hi = scene.aabb_center - scene.aabb_size / 2, scene.aabb_center + scene.aabb_size / 2
+    img, _ = render_view(lo, hi, scene.object_types, *scene.pose(pose), base.camera)
+    x = torch.from_numpy(img).permute(2, 0, 1)[None].float() / 255
+    with torch.no_grad():
+        expected = env.cache._model()(imagenet_normalize(x))[0].numpy()
+    np.testing.assert_allclose(obs["rgb_features"], expected, atol=1e-4)
+    obs2, *_ = env.step(np.array([0, 2]))
+    assert not np.allclose(obs2["rgb_features"], obs["rgb_features"])
+
+
+def test_disk_cache_is_reused_and_keyed_by_render_settings(tmp_path, monkeypatch):
+    from sb3_essgg.features import vision_cache
+
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})  # forget what earlier tests computed
+    _env(tmp_path)
+    files = list(tmp_path.rglob("FloorPlan4.npy"))
+    assert len(files) == 1 and not list(tmp_path.rglob("*.tmp"))
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})
+    monkeypatch.setattr(VisionFeatureCache, "_compute",
+                        lambda self, scene: pytest.fail("recomputed despite the disk cache"))
+    env = _env(tmp_path)
+    np.testing.assert_array_equal(env._features["FloorPlan4"], np.load(files[0]))
+    cam = env.unwrapped.camera
+    other = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False,
+                     image_size=48).unwrapped.camera
+    scene = load_scene("FloorPlan4")
+    assert VisionFeatureCache(cam).key(scene) != VisionFeatureCache(other).key(scene)
+    assert VisionFeatureCache(cam, seed=1).key(scene) != VisionFeatureCache(cam).key(scene)
+
+
+def test_corrupt_cache_file_is_named(tmp_path, monkeypatch):
+    from sb3_essgg.features import vision_cache
+
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})
+    env = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False, image_size=32)
+    cache = VisionFeatureCache(env.unwrapped.camera, cache_dir=tmp_path)
+    scene = load_scene("FloorPlan4")
+    path = tmp_path / cache.key(scene) / "FloorPlan4.npy"
+    path.parent.mkdir(parents=True)
+    np.save(path, np.zeros((3, 512), np.float32))
+    with pytest.raises(ValueError, match=r"FloorPlan4.npy has shape \(3, 512\)"):
+        cache.features(scene)
+
+
+def test_extractor_uses_cached_features(tmp_path):
+    env = _env(tmp_path)
+    obs, _ = env.reset(seed=1)
+    ext = ESSGGExtractor(env.observation_space, vision="cached")
+    assert ext.features_dim == 1568 and not hasattr(ext, "backbone")
+    batch = preprocess_obs({k: torch.as_tensor(np.asarray(v))[None] for k, v in obs.items()},
+                           env.observation_space)
+    assert ext(batch).shape == (1, 1568)
+    with pytest.raises(ValueError, match="CachedVisionWrapper"):
+        ESSGGExtractor(env.unwrapped.observation_space, vision="cached")
