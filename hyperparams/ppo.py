@@ -22,7 +22,10 @@ hyperparams = {
         "max_grad_norm": 0.5,
         "policy_kwargs": {
             "features_extractor_class": ESSGGExtractor,
-            "features_extractor_kwargs": {"vision": "none"},
+            # Frozen ResNet18 features served per pose by the wrapper below (thesis 6.2.1 with
+            # the backbone fixed): vision="none" + no wrapper is the graph-only variant, and
+            # vision="finetune" + observe_rgb=True the thesis's end-to-end setting.
+            "features_extractor_kwargs": {"vision": "cached"},
             "net_arch": {"pi": [512, 512], "vf": [512, 512]},
         },
         "env_kwargs": {
@@ -31,6 +34,7 @@ hyperparams = {
             "visibility_update": "every_step",
             "observe_rgb": False,
         },
+        "env_wrapper": "sb3_essgg.features.vision_cache.CachedVisionWrapper",
         "callback": "sb3_essgg.callbacks.EpisodeMetricsCallback",
     }
 }

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import yaml
 
 ENV_ID = "ESSGG-v0"
@@ -36,27 +37,59 @@ def checkpoint_path(run: Path, load_best: bool = False) -> Path:
     return path
 
 
-def training_env_kwargs(run: Path) -> dict[str, Any]:
-    """The ``env_kwargs`` the run was trained with (from the zoo's ``args.yml``/``config.yml``).
+def training_config(run: Path) -> dict[str, Any]:
+    """The hyperparameters the run was trained with (the zoo's ``config.yml``).
 
-    These files are written by rl-zoo with Python tags, so they are read with yaml's unsafe
-    loader, as the zoo's own enjoy script does: only load runs you trust.
+    rl-zoo writes this file with Python tags, so it is read with yaml's unsafe loader, as the
+    zoo's own enjoy script does: only load runs you trust.
     """
     config = run / ENV_ID / "config.yml"
     if not config.is_file():
         raise FileNotFoundError(f"{config} not found: is {run} an rl-zoo run folder?")
     with open(config) as fh:
-        hyperparams = dict(yaml.load(fh, Loader=yaml.UnsafeLoader))  # noqa: S506
-    return dict(hyperparams.get("env_kwargs") or {})
+        return dict(yaml.load(fh, Loader=yaml.UnsafeLoader))  # noqa: S506
+
+
+def make_eval_env(config: dict[str, Any], **overrides: Any) -> gym.Env:
+    """``ESSGG-v0`` built like the run's training env (``env_kwargs`` and ``env_wrapper``),
+    with ``overrides`` (e.g. ``scenes``, ``max_steps``) applied to the env kwargs."""
+    from rl_zoo3.utils import get_wrapper_class
+
+    env = gym.make(ENV_ID, **{**dict(config.get("env_kwargs") or {}), **overrides})
+    wrapper = get_wrapper_class(config)
+    return wrapper(env) if wrapper is not None else env
+
+
+def check_compatible(model: Any, env: gym.Env, config: dict[str, Any],
+                     allow_visibility_change: bool = False) -> None:
+    """Refuse an env whose observations the checkpoint cannot read, or (unless allowed) whose
+    ``visibility_update`` differs from training; the message says what differs."""
+    trained, given = model.observation_space, env.observation_space
+    problems = []
+    for key in sorted(set(trained.spaces) | set(given.spaces)):
+        a, b = trained.spaces.get(key), given.spaces.get(key)
+        if a is None or b is None:
+            problems.append(f"{key!r} only in the {'env' if a is None else 'checkpoint'}")
+        elif a != b:
+            problems.append(f"{key!r}: checkpoint {a}, env {b}")
+    if problems:
+        raise ValueError("checkpoint and env observations differ (capacities max_nodes/"
+                         "max_edges, image_size, observe_rgb or the vision wrapper): "
+                         + "; ".join(problems))
+    mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
+    now = env.unwrapped.visibility_update
+    if mode != now and not allow_visibility_change:
+        raise ValueError(f"checkpoint was trained with visibility_update={mode!r}, env uses "
+                         f"{now!r}; pass --allow-visibility-change to evaluate it anyway")
 
 
 def load_model(algo: str, folder: str | Path, exp_id: int = 0, load_best: bool = False,
                device: str = "cpu") -> tuple[Any, dict[str, Any], Path]:
-    """(model, training env_kwargs, checkpoint path) of a zoo run."""
+    """(model, training hyperparameters, checkpoint path) of a zoo run."""
     from rl_zoo3 import ALGOS
 
     if algo not in ALGOS:
         raise ValueError(f"unknown algo {algo!r}: expected one of {sorted(ALGOS)}")
     run = experiment_dir(folder, algo, exp_id)
     path = checkpoint_path(run, load_best)
-    return ALGOS[algo].load(path, device=device), training_env_kwargs(run), path
+    return ALGOS[algo].load(path, device=device), training_config(run), path

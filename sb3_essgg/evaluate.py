@@ -87,6 +87,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("-f", "--folder", default="logs", help="zoo log folder")
     parser.add_argument("--exp-id", type=int, default=0, help="experiment id (0: latest)")
     parser.add_argument("--load-best", action="store_true")
+    parser.add_argument("--allow-visibility-change", action="store_true",
+                        help="evaluate a checkpoint under another visibility_update mode")
     parser.add_argument("--stop-prob", type=float, default=1 / 15)
     parser.add_argument("--spin-steps", type=int, default=8)
     parser.add_argument("--scenes", nargs="+", default=["test"],
@@ -102,30 +104,32 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     args = parser.parse_args(argv)
 
     scenes = args.scenes[0] if len(args.scenes) == 1 else args.scenes
-    base_kwargs: dict[str, Any] = {"observe_rgb": False}
+    config: dict[str, Any] = {"env_kwargs": {"observe_rgb": False}}
     if args.algo:
-        from sb3_essgg.checkpoints import load_model
+        from sb3_essgg.checkpoints import check_compatible, load_model, make_eval_env
 
-        model, base_kwargs, path = load_model(args.algo, args.folder, args.exp_id,
-                                              args.load_best)
+        model, config, path = load_model(args.algo, args.folder, args.exp_id, args.load_best)
         print(f"loaded {path}")
         label = args.algo
     else:
         label = args.agent
-    modes = args.visibility_update or [base_kwargs.get("visibility_update", "every_step")]
+    trained_mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
+    modes = args.visibility_update or [trained_mode]
     results: dict[str, Any] = {}
     rows = []
     for mode in modes:
+        overrides: dict[str, Any] = {"scenes": scenes, "max_steps": args.max_steps,
+                                     "visibility_update": mode}
+        if args.step_penalty is not None:
+            overrides["step_penalty"] = args.step_penalty
         if args.algo:
             agent = model
+            env = make_eval_env(config, **overrides)
+            check_compatible(model, env, config, args.allow_visibility_change)
         else:
             extra = {"spin_steps": args.spin_steps} if args.agent == "spin" else {}
             agent = make_agent(args.agent, seed=args.seed, stop_prob=args.stop_prob, **extra)
-        env_kwargs = {**base_kwargs, "scenes": scenes, "max_steps": args.max_steps,
-                      "visibility_update": mode}
-        if args.step_penalty is not None:
-            env_kwargs["step_penalty"] = args.step_penalty
-        env = gym.make("ESSGG-v0", **env_kwargs)
+            env = gym.make("ESSGG-v0", **{**config["env_kwargs"], **overrides})
         plot_dir = args.out / f"{label}_{mode}" if args.out else None
         plotted: list[Path] = []
 

@@ -65,3 +65,42 @@ def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
     assert list((tmp_path / "ev" / "a2c_every_step").glob("*.png"))
     with pytest.raises(FileNotFoundError, match="best_model"):
         evaluate.main(["--algo", "a2c", "-f", str(tmp_path / "logs"), "--load-best"])
+    base = ["--algo", "a2c", "-f", str(tmp_path / "logs"), "--scenes", "FloorPlan14",
+            "--episodes", "1", "--visibility-update", "once_per_pose"]
+    with pytest.raises(ValueError, match="trained with visibility_update='every_step'"):
+        evaluate.main(base)
+    assert evaluate.main([*base, "--allow-visibility-change"])["once_per_pose"]
+
+    from sb3_essgg.checkpoints import check_compatible, load_model, make_eval_env
+
+    model, config, _ = load_model("a2c", tmp_path / "logs")
+    with pytest.raises(ValueError, match="'gssg_node_types': checkpoint Box.*96.*env Box.*128"):
+        check_compatible(model, make_eval_env(config, max_nodes=128), config)
+    with pytest.raises(ValueError, match="'rgb' only in the env"):
+        check_compatible(model, make_eval_env(config, observe_rgb=True, image_size=32), config)
+
+
+@pytest.mark.parametrize("conf", sorted((ROOT / "hyperparams").glob("*.py")), ids=lambda p: p.stem)
+def test_repo_hyperparams_build_and_learn(conf):
+    """Each shipped config gives valid kwargs for its zoo algorithm (shrunk to run quickly)."""
+    import gymnasium as gym
+    from rl_zoo3 import ALGOS
+
+    ns: dict = {}
+    exec(conf.read_text(), ns)
+    hp = dict(ns["hyperparams"]["ESSGG-v0"])
+    algo = ALGOS[conf.stem]
+    for key in ("n_timesteps", "n_envs", "env_wrapper", "callback"):
+        hp.pop(key, None)
+    env_kwargs = {**hp.pop("env_kwargs"), "scenes": "FloorPlan4"}
+    assert env_kwargs["observe_rgb"] is False
+    pk = dict(hp.pop("policy_kwargs"))
+    pk["features_extractor_kwargs"] = {"vision": "none", "graph_hidden": 16}
+    pk["net_arch"] = {"pi": [16], "vf": [16]}
+    if "lstm_hidden_size" in pk:
+        pk["lstm_hidden_size"] = 16
+    hp.update(n_steps=8, **({"batch_size": 8} if "batch_size" in hp else {}))
+    model = algo(hp.pop("policy"), gym.make("ESSGG-v0", **env_kwargs), policy_kwargs=pk,
+                 device="cpu", seed=0, **hp)
+    model.learn(16)
+    assert model.num_timesteps >= 16
