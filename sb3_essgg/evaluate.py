@@ -80,7 +80,46 @@ def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "w") -> 
     os.replace(tmp, path)
 
 
-def main(argv: list[str] | None = None) -> dict[str, Any]:
+def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mode: str,
+              plot_dir: Path | None) -> dict[str, Any]:
+    """Run the episodes of one (agent, mode) setting, print its table, return its results."""
+    plotted: list[Path] = []
+
+    def plot(e: gym.Env, record: dict) -> None:
+        if plot_dir is not None and len(plotted) < args.plots:
+            plotted.append(plot_dir / f"episode{len(plotted)}_{record['scene']}.png")
+            e.unwrapped.top_down(plotted[-1])
+
+    records = run_episodes(env, agent, args.episodes, seed=args.seed,
+                           deterministic=args.deterministic, on_episode=plot, progress=True)
+    summary = summarise(records)
+    print(f"\n{label}, visibility_update={mode}, {args.episodes} episodes")
+    print(f"{'scene':<12} {'NodeRecall':>16} {'MeanSteps':>16} {'StepsForScore1':>15}")
+    for name, m in summary.items():
+        print(f"{name:<12} {m['node_recall_mean']:>8.3f} ± {m['node_recall_std']:<5.3f} "
+              f"{m['mean_steps']:>8.2f} ± {m['steps_std']:<5.2f} "
+              f"{m['steps_for_score_1']:>15.2f}")
+    curve = recall_curve([r["recalls"] for r in records], args.max_steps)
+    return {"agent": label, "summary": summary, "recall_curve": curve.tolist()}
+
+
+def _write_outputs(out: Path, results: dict[str, Any]) -> None:
+    out.mkdir(parents=True, exist_ok=True)
+    _atomic_write(out / "metrics.json", lambda fh: json.dump(results, fh, indent=2))
+    rows = [{"agent": r["agent"], "visibility_update": mode, "scene": name, **m}
+            for mode, by_agent in results.items() for r in by_agent.values()
+            for name, m in r["summary"].items()]
+
+    def write_csv(fh: Any) -> None:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+
+    _atomic_write(out / "metrics.csv", write_csv)
+    print(f"wrote {out / 'metrics.json'} and metrics.csv")
+
+
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description="Evaluate an agent on ESSGG-v0.")
     parser.add_argument("--agent", choices=sorted(AGENTS), default="random")
     parser.add_argument("--algo", help="evaluate a zoo checkpoint of this algorithm instead")
@@ -89,6 +128,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--load-best", action="store_true")
     parser.add_argument("--allow-visibility-change", action="store_true",
                         help="evaluate a checkpoint under another visibility_update mode")
+    parser.add_argument("--compare-random", action="store_true",
+                        help="also run the uniform random walk on the same episodes' settings")
     parser.add_argument("--stop-prob", type=float, default=1 / 15)
     parser.add_argument("--spin-steps", type=int, default=8)
     parser.add_argument("--scenes", nargs="+", default=["test"],
@@ -101,8 +142,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--deterministic", action="store_true")
     parser.add_argument("--out", type=Path, help="folder for metrics.json/csv and PNGs")
     parser.add_argument("--plots", type=int, default=3, help="top-down PNGs per setting")
-    args = parser.parse_args(argv)
+    return parser
 
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    """Results as ``{mode: {label: {"agent", "summary", "recall_curve"}}}``."""
+    args = _parser().parse_args(argv)
     scenes = args.scenes[0] if len(args.scenes) == 1 else args.scenes
     config: dict[str, Any] = {"env_kwargs": {"observe_rgb": False}}
     if args.algo:
@@ -110,62 +155,40 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
         model, config, path = load_model(args.algo, args.folder, args.exp_id, args.load_best)
         print(f"loaded {path}")
-        label = args.algo
-    else:
-        label = args.agent
     trained_mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
-    modes = args.visibility_update or [trained_mode]
     results: dict[str, Any] = {}
-    rows = []
-    for mode in modes:
+    for mode in args.visibility_update or [trained_mode]:
         overrides: dict[str, Any] = {"scenes": scenes, "max_steps": args.max_steps,
                                      "visibility_update": mode}
         if args.step_penalty is not None:
             overrides["step_penalty"] = args.step_penalty
+        agents: list[tuple[str, Any, gym.Env]] = []
         if args.algo:
-            agent = model
             env = make_eval_env(config, **overrides)
             check_compatible(model, env, config, args.allow_visibility_change)
+            agents.append((args.algo, model, env))
         else:
             extra = {"spin_steps": args.spin_steps} if args.agent == "spin" else {}
             agent = make_agent(args.agent, seed=args.seed, stop_prob=args.stop_prob, **extra)
-            env = gym.make("ESSGG-v0", **{**config["env_kwargs"], **overrides})
-        plot_dir = args.out / f"{label}_{mode}" if args.out else None
-        plotted: list[Path] = []
-
-        def plot(e: gym.Env, record: dict, _dir: Path | None = plot_dir,
-                 _done: list[Path] = plotted) -> None:
-            if _dir is not None and len(_done) < args.plots:
-                _done.append(_dir / f"episode{len(_done)}_{record['scene']}.png")
-                e.unwrapped.top_down(_done[-1])
-
-        records = run_episodes(env, agent, args.episodes, seed=args.seed,
-                               deterministic=args.deterministic, on_episode=plot, progress=True)
-        summary = summarise(records)
-        curve = recall_curve([r["recalls"] for r in records], args.max_steps)
-        results[mode] = {"agent": repr(agent) if not args.algo else str(path),
-                         "summary": summary, "recall_curve": curve.tolist()}
-        print(f"\n{label} ({results[mode]['agent']}), visibility_update={mode}, "
-              f"{args.episodes} episodes")
-        print(f"{'scene':<12} {'NodeRecall':>16} {'MeanSteps':>16} {'StepsForScore1':>15}")
-        for name, m in summary.items():
-            print(f"{name:<12} {m['node_recall_mean']:>8.3f} ± {m['node_recall_std']:<5.3f} "
-                  f"{m['mean_steps']:>8.2f} ± {m['steps_std']:<5.2f} "
-                  f"{m['steps_for_score_1']:>15.2f}")
-            rows.append({"agent": label, "visibility_update": mode, "scene": name,
-                         **{k: v for k, v in m.items()}})
-        env.close()
+            agents.append((args.agent, agent,
+                           gym.make("ESSGG-v0", **{**config["env_kwargs"], **overrides})))
+        if args.compare_random and (args.algo or args.agent != "random"):
+            agents.append(("random", make_agent("random", seed=args.seed),
+                           gym.make("ESSGG-v0", **{"observe_rgb": False, **overrides})))
+        results[mode] = {}
+        for label, agent, env in agents:
+            plot_dir = args.out / f"{label}_{mode}" if args.out else None
+            results[mode][label] = _evaluate(env, agent, args, label, mode, plot_dir)
+            env.close()
+        if len(agents) > 1:
+            print(f"\n{'overall (' + mode + ')':<32} {'NodeRecall':>11} {'MeanSteps':>10} "
+                  f"{'SfS1':>7}")
+            for label, r in results[mode].items():
+                m = r["summary"]["overall"]
+                print(f"{label:<32} {m['node_recall_mean']:>11.3f} {m['mean_steps']:>10.2f} "
+                      f"{m['steps_for_score_1']:>7.2f}")
     if args.out:
-        args.out.mkdir(parents=True, exist_ok=True)
-        _atomic_write(args.out / "metrics.json", lambda fh: json.dump(results, fh, indent=2))
-
-        def write_csv(fh: Any) -> None:
-            w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-            w.writeheader()
-            w.writerows(rows)
-
-        _atomic_write(args.out / "metrics.csv", write_csv)
-        print(f"wrote {args.out / 'metrics.json'} and metrics.csv")
+        _write_outputs(args.out, results)
     return results
 
 

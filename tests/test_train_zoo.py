@@ -56,12 +56,15 @@ def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
     assert all(0.0 <= r <= 1.0 for r in recall)
 
     results = evaluate.main(["--algo", "a2c", "-f", str(tmp_path / "logs"), "--scenes",
-                             "FloorPlan14", "--episodes", "3", "--out", str(tmp_path / "ev")])
-    summary = results["every_step"]["summary"]["overall"]
+                             "FloorPlan14", "--episodes", "3", "--out", str(tmp_path / "ev"),
+                             "--compare-random"])
+    assert set(results["every_step"]) == {"a2c", "random"}
+    summary = results["every_step"]["a2c"]["summary"]["overall"]
     assert summary["episodes"] == 3 and 0.0 <= summary["node_recall_mean"] <= 1.0
     saved = json.loads((tmp_path / "ev" / "metrics.json").read_text())
-    assert saved["every_step"]["summary"]["overall"]["episodes"] == 3
-    assert (tmp_path / "ev" / "metrics.csv").read_text().startswith("agent,")
+    assert saved["every_step"]["random"]["summary"]["overall"]["episodes"] == 3
+    csv_lines = (tmp_path / "ev" / "metrics.csv").read_text().splitlines()
+    assert csv_lines[0].startswith("agent,") and len(csv_lines) == 1 + 2 * 2
     assert list((tmp_path / "ev" / "a2c_every_step").glob("*.png"))
     with pytest.raises(FileNotFoundError, match="best_model"):
         evaluate.main(["--algo", "a2c", "-f", str(tmp_path / "logs"), "--load-best"])
@@ -69,7 +72,7 @@ def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
             "--episodes", "1", "--visibility-update", "once_per_pose"]
     with pytest.raises(ValueError, match="trained with visibility_update='every_step'"):
         evaluate.main(base)
-    assert evaluate.main([*base, "--allow-visibility-change"])["once_per_pose"]
+    assert evaluate.main([*base, "--allow-visibility-change"])["once_per_pose"]["a2c"]
 
     from sb3_essgg.checkpoints import check_compatible, load_model, make_eval_env
 
@@ -89,7 +92,7 @@ def test_repo_hyperparams_build_and_learn(conf):
     ns: dict = {}
     exec(conf.read_text(), ns)
     hp = dict(ns["hyperparams"]["ESSGG-v0"])
-    algo = ALGOS[conf.stem]
+    algo = ALGOS[conf.stem if conf.stem in ALGOS else conf.stem.split("_")[0]]
     for key in ("n_timesteps", "n_envs", "env_wrapper", "callback"):
         hp.pop(key, None)
     env_kwargs = {**hp.pop("env_kwargs"), "scenes": "FloorPlan4"}

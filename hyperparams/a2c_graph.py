@@ -1,0 +1,36 @@
+"""A small graph-only SB3 A2C for ESSGG-v0: the README's quick-start agent.
+
+``python train.py --algo a2c --env ESSGG-v0 --conf-file hyperparams/a2c_graph.py -n 6000``.
+Like ``a2c.py`` (Table 8 lr / γ / clip, Table 2 ρ 0.014, β_val 1, β_ent 0.03) but without the
+image stream (``vision="none"``, no render) and with a 128-wide HGT, so a few thousand steps
+train in minutes on two CPU cores.
+"""
+
+from sb3_essgg.features import ESSGGExtractor
+
+hyperparams = {
+    "ESSGG-v0": {
+        "policy": "MultiInputPolicy",
+        "n_timesteps": 6000,
+        "n_envs": 4,
+        "n_steps": 10,
+        "learning_rate": 1e-4,
+        "gamma": 0.99,
+        "gae_lambda": 1.0,
+        "vf_coef": 1.0,
+        "ent_coef": 0.03,
+        "max_grad_norm": 0.5,
+        "policy_kwargs": {
+            "features_extractor_class": ESSGGExtractor,
+            "features_extractor_kwargs": {"vision": "none", "graph_hidden": 128},
+            "net_arch": {"pi": [256, 256], "vf": [256, 256]},
+        },
+        "env_kwargs": {
+            "scenes": "train",
+            "step_penalty": 0.014,
+            "visibility_update": "every_step",
+            "observe_rgb": False,
+        },
+        "callback": "sb3_essgg.callbacks.EpisodeMetricsCallback",
+    }
+}
