@@ -6,7 +6,7 @@ image stream (``vision="none"``, no render) and with a 128-wide HGT, so a few th
 train in minutes on two CPU cores.
 """
 
-from sb3_essgg.features import ESSGGExtractor
+from sb3_essgg.zoo import METRICS_CALLBACK, TABLE_8, env_kwargs, policy_kwargs
 
 hyperparams = {
     "ESSGG-v0": {
@@ -14,23 +14,12 @@ hyperparams = {
         "n_timesteps": 6000,
         "n_envs": 4,
         "n_steps": 10,
-        "learning_rate": 1e-4,
-        "gamma": 0.99,
         "gae_lambda": 1.0,
         "vf_coef": 1.0,
         "ent_coef": 0.03,
-        "max_grad_norm": 0.5,
-        "policy_kwargs": {
-            "features_extractor_class": ESSGGExtractor,
-            "features_extractor_kwargs": {"vision": "none", "graph_hidden": 128},
-            "net_arch": {"pi": [256, 256], "vf": [256, 256]},
-        },
-        "env_kwargs": {
-            "scenes": "train",
-            "step_penalty": 0.014,
-            "visibility_update": "every_step",
-            "observe_rgb": False,
-        },
-        "callback": "sb3_essgg.callbacks.EpisodeMetricsCallback",
+        **TABLE_8,
+        "policy_kwargs": policy_kwargs("none", graph_hidden=128, width=256),
+        "env_kwargs": env_kwargs(step_penalty=0.014),
+        "callback": METRICS_CALLBACK,
     }
 }

@@ -1,0 +1,34 @@
+"""Shared building blocks of the rl-zoo hyperparams files in ``hyperparams/``.
+
+The zoo reads those ``.py`` files itself; they import from here so the common parts (the env
+block with the thesis values, the extractor policy kwargs, the vision wrapper and the metrics
+callback) are written once.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sb3_essgg.features import ESSGGExtractor
+
+#: Env wrapper serving frozen ResNet18 features per pose (``vision="cached"``).
+CACHED_VISION = "sb3_essgg.features.vision_cache.CachedVisionWrapper"
+#: Callback logging ``info["episode_metrics"]`` as ``essgg/*`` TensorBoard scalars.
+METRICS_CALLBACK = "sb3_essgg.callbacks.EpisodeMetricsCallback"
+#: Thesis Table 8 values shared by every algorithm.
+TABLE_8 = {"learning_rate": 1e-4, "gamma": 0.99, "max_grad_norm": 0.5}
+
+
+def env_kwargs(step_penalty: float = 0.014, **overrides: Any) -> dict[str, Any]:
+    """ESSGG-v0 kwargs: train kitchens, ρ (Table 2), thesis visibility rule, no per-step render
+    (vision comes cached or not at all)."""
+    return {"scenes": "train", "step_penalty": step_penalty,
+            "visibility_update": "every_step", "observe_rgb": False, **overrides}
+
+
+def policy_kwargs(vision: str = "cached", graph_hidden: int = 256, width: int = 512,
+                  **extra: Any) -> dict[str, Any]:
+    """Policy kwargs with the ESSGGExtractor and a ``[width, width]`` actor and critic."""
+    return {"features_extractor_class": ESSGGExtractor,
+            "features_extractor_kwargs": {"vision": vision, "graph_hidden": graph_hidden},
+            "net_arch": {"pi": [width, width], "vf": [width, width]}, **extra}
