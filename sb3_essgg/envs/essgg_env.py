@@ -11,21 +11,15 @@ import numpy as np
 from gymnasium import spaces
 
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfig
+from sb3_essgg.envs.motion import MOVES, ROTATIONS, next_pose
 from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout
 from sb3_essgg.scenes.catalog import resolve_scenes
 from sb3_essgg.scenes.render import CameraConfig, RenderCache, render_view
 from sb3_essgg.scenes.scene import N_HEADINGS, Scene
 
-MOVES = ("Pass", "MoveAhead", "MoveBack", "MoveLeft", "MoveRight")
-ROTATIONS = ("Pass", "RotateLeft", "RotateRight")
 N_ACTIONS = len(MOVES) * len(ROTATIONS)
 #: ``last_action`` value before the first step.
 START_ACTION = N_ACTIONS
-# Grid step (dx, dz) of "ahead" per heading index: 0° → +z, 90° → +x, 180° → −z, 270° → −x.
-_AHEAD = ((0, 1), (1, 0), (0, -1), (-1, 0))
-# Heading-index offset whose "ahead" is the move's direction (Ahead, Back, Left, Right).
-_MOVE_OFFSET = {1: 0, 2: 2, 3: 3, 4: 1}
-_ROTATE_DELTA = (0, -1, 1)
 
 #: One render cache per process, shared by all envs in it (renders depend only on the pose).
 _RENDER_CACHE = RenderCache(max_bytes=int(os.environ.get("ESSGG_RENDER_CACHE_MB", "1536")) << 20)
@@ -194,18 +188,11 @@ class ESSGGEnv(gym.Env):
         if self.state is None or self._done:
             raise RuntimeError("ESSGGEnv.step() called before reset() or after the episode ended")
         move, rotate = self._check_action(action)
-        ok = True
-        if move:
-            self._moves_tried += 1
-            dx, dz = _AHEAD[(self._heading + _MOVE_OFFSET[move]) % N_HEADINGS]
-            target = (self._cell[0] + dx, self._cell[1] + dz)
-            p = self.scene.position_index_of_cell(target)
-            ok = p >= 0
-            if ok:
-                self._cell = target
-                self._moves_ok += 1
+        self._moves_tried += move != 0
+        self._cell, self._heading, ok = next_pose(self.scene, self._cell, self._heading, move,
+                                                  rotate)
+        self._moves_ok += move != 0 and ok
         p = self.scene.position_index_of_cell(self._cell)
-        self._heading = (self._heading + _ROTATE_DELTA[rotate]) % N_HEADINGS
         self._pose_index = p * N_HEADINGS + self._heading
         self.state.advance(self._pose_index)
         score = self.state.score()

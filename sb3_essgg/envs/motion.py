@@ -1,0 +1,35 @@
+"""The agent's motion rule on a scene's reachable grid, shared by the env and the expert.
+
+Cells are integer grid coordinates ``(round(x / 0.25), round(z / 0.25))``; headings are indices
+``k`` (``90·k`` degrees, AI2-THOR yaw: 0 looks along +z, 90 along +x).
+"""
+
+from __future__ import annotations
+
+from sb3_essgg.scenes.scene import N_HEADINGS, Scene
+
+MOVES = ("Pass", "MoveAhead", "MoveBack", "MoveLeft", "MoveRight")
+ROTATIONS = ("Pass", "RotateLeft", "RotateRight")
+# Grid step (dx, dz) of "ahead" per heading index: 0° → +z, 90° → +x, 180° → −z, 270° → −x.
+AHEAD = ((0, 1), (1, 0), (0, -1), (-1, 0))
+# Heading-index offset whose "ahead" is the move's direction (Ahead, Back, Left, Right).
+MOVE_OFFSET = {1: 0, 2: 2, 3: 3, 4: 1}
+ROTATE_DELTA = (0, -1, 1)
+
+
+def next_pose(scene: Scene, cell: tuple[int, int], heading: int, move: int, rotate: int
+              ) -> tuple[tuple[int, int], int, bool]:
+    """Apply ``move`` (0 Pass … 4 MoveRight, 0.25 m relative to the heading; left/right strafe),
+    then ``rotate`` (0 Pass, 1 RotateLeft, 2 RotateRight, ±90°). A move onto a cell that is not
+    reachable keeps the cell; rotations always succeed.
+
+    Returns ``(cell, heading, moved_ok)``; ``moved_ok`` is True when no move was asked.
+    """
+    ok = True
+    if move:
+        dx, dz = AHEAD[(heading + MOVE_OFFSET[move]) % N_HEADINGS]
+        target = (cell[0] + dx, cell[1] + dz)
+        ok = scene.position_index_of_cell(target) >= 0
+        if ok:
+            cell = target
+    return cell, (heading + ROTATE_DELTA[rotate]) % N_HEADINGS, ok
