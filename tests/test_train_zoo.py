@@ -35,6 +35,32 @@ def test_default_config_is_this_repos_hyperparams():
     assert train.with_default_config(["--algo", "a2c", "--conf-file", "x.py"])[-1] == "x.py"
 
 
+def test_eval_env_gets_the_config_env_kwargs(tmp_path):
+    conf = tmp_path / "tiny_a2c.py"
+    conf.write_text(CONF)
+    argv = train.with_eval_env_kwargs(["--algo", "a2c", "--conf-file", str(conf)])
+    i = argv.index("--eval-env-kwargs")
+    assert argv[i + 1:] == ["scenes:['FloorPlan4', 'FloorPlan11']", "observe_rgb:False",
+                            "step_penalty:0.014"]
+    assert "--eval-env-kwargs" not in train.with_eval_env_kwargs(
+        ["--conf-file", str(conf), "--env-kwargs", "observe_rgb:False"])
+
+
+def test_optimize_keeps_the_extractor(tmp_path):
+    """-optimize with this project's sampler: trials build the ESSGGExtractor policy and the
+    zoo's evaluation env reads the config's env kwargs (both broke with the zoo defaults)."""
+    conf = tmp_path / "tiny_a2c.py"
+    conf.write_text(CONF)
+    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "a2c", "--env", "ESSGG-v0",
+           "--conf-file", str(conf), "-n", "100", "-f", str(tmp_path / "opt"), "-optimize",
+           "--n-trials", "2", "--n-jobs", "1", "--n-evaluations", "1", "--eval-episodes", "2",
+           "--sampler", "random", "--pruner", "none", "--seed", "0"]
+    proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    assert "Trial 1 finished" in proc.stdout + proc.stderr
+    assert "vf_coef" in proc.stdout and list((tmp_path / "opt" / "a2c").glob("report_*"))
+
+
 def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
     conf = tmp_path / "tiny_a2c.py"
     conf.write_text(CONF)
