@@ -51,8 +51,10 @@ def with_eval_env_kwargs(argv: list[str]) -> list[str]:
 def main() -> None:
     from rl_zoo3.train import train
 
+    from sb3_essgg.algos import register_zoo
     from sb3_essgg.tuning import register_zoo_samplers
 
+    register_zoo()  # recurrent_a2c, reinforce: before the zoo builds its --algo choices
     register_zoo_samplers()
     sys.argv = [sys.argv[0], *with_eval_env_kwargs(with_default_config(sys.argv[1:]))]
     train()

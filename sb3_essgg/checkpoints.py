@@ -88,6 +88,9 @@ def load_model(algo: str, folder: str | Path, exp_id: int = 0, load_best: bool =
     """(model, training hyperparameters, checkpoint path) of a zoo run."""
     from rl_zoo3 import ALGOS
 
+    from sb3_essgg.algos import register_zoo
+
+    register_zoo()
     if algo not in ALGOS:
         raise ValueError(f"unknown algo {algo!r}: expected one of {sorted(ALGOS)}")
     run = experiment_dir(folder, algo, exp_id)

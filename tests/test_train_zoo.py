@@ -115,10 +115,15 @@ def test_repo_hyperparams_build_and_learn(conf):
     import gymnasium as gym
     from rl_zoo3 import ALGOS
 
+    from sb3_essgg.algos import register_zoo
+
+    register_zoo()
     ns: dict = {}
     exec(conf.read_text(), ns)
     hp = dict(ns["hyperparams"]["ESSGG-v0"])
-    algo = ALGOS[conf.stem if conf.stem in ALGOS else conf.stem.split("_")[0]]
+    # Variants are named <algo>_<variant>.py (a2c_graph, reinforce_transformer, …).
+    algo = ALGOS[max((a for a in ALGOS if conf.stem == a or conf.stem.startswith(f"{a}_")),
+                     key=len)]
     for key in ("n_timesteps", "n_envs", "env_wrapper", "callback"):
         hp.pop(key, None)
     env_kwargs = {**hp.pop("env_kwargs"), "scenes": "FloorPlan4"}
@@ -128,7 +133,14 @@ def test_repo_hyperparams_build_and_learn(conf):
     pk["net_arch"] = {"pi": [16], "vf": [16]}
     if "lstm_hidden_size" in pk:
         pk["lstm_hidden_size"] = 16
-    hp.update(n_steps=8, **({"batch_size": 8} if "batch_size" in hp else {}))
+    if "hidden_dim" in pk:  # SequencePolicy (recurrent_a2c, reinforce)
+        pk.update(hidden_dim=16, ff_dim=16, trunk_arch=[16])
+    if "n_episodes" in hp:
+        hp["n_episodes"] = 1
+    if "n_steps" in hp:
+        hp["n_steps"] = 8
+    if "batch_size" in hp:
+        hp["batch_size"] = 8
     model = algo(hp.pop("policy"), gym.make("ESSGG-v0", **env_kwargs), policy_kwargs=pk,
                  device="cpu", seed=0, **hp)
     model.learn(16)

@@ -1,0 +1,75 @@
+"""Pieces shared by :class:`RecurrentA2C` and :class:`REINFORCE`."""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
+from stable_baselines3.common.policies import BasePolicy
+from stable_baselines3.common.utils import safe_mean
+
+from sb3_essgg.policies import SequenceActorCriticPolicy
+from sb3_essgg.policies.sequence import SeqState
+
+
+class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
+    """Episode-metric logging, memory-state bookkeeping and save exclusions.
+
+    Logs ``rollout/node_recall_mean`` and ``rollout/steps_mean`` (from the env's
+    ``info["episode_metrics"]``, over the last ``stats_window_size`` episodes) at every dump,
+    beside SB3's ``rollout/ep_rew_mean`` / ``ep_len_mean`` (with a Monitor wrapper).
+    """
+
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "SequencePolicy": SequenceActorCriticPolicy,
+        "MultiInputPolicy": SequenceActorCriticPolicy,
+        "MultiInputLstmPolicy": SequenceActorCriticPolicy,
+    }
+    policy: SequenceActorCriticPolicy
+
+    def _init_sequence_state(self) -> None:
+        if not isinstance(self.policy, SequenceActorCriticPolicy):
+            raise ValueError(f"{type(self).__name__} needs a SequenceActorCriticPolicy, got "
+                             f"{type(self.policy).__name__}")
+        self._last_seq_state: SeqState = self.policy.initial_state(self.n_envs)
+        self._recall_buffer: deque[float] = deque(maxlen=self._stats_window_size)
+        self._steps_buffer: deque[float] = deque(maxlen=self._stats_window_size)
+
+    def _setup_learn(self, *args: Any, **kwargs: Any) -> Any:
+        out = super()._setup_learn(*args, **kwargs)
+        if not hasattr(self, "_last_seq_state") or len(self._last_seq_state) and (
+                self._last_seq_state[0].shape[1] != self.n_envs):
+            self._init_sequence_state()
+        if np.all(self._last_episode_starts):  # env was (re)set: start from zero memory
+            self._last_seq_state = self.policy.initial_state(self.n_envs)
+        return out
+
+    def _update_info_buffer(self, infos: list[dict[str, Any]],
+                            dones: np.ndarray | None = None) -> None:
+        super()._update_info_buffer(infos, dones)
+        for info in infos:
+            metrics = info.get("episode_metrics")
+            if metrics is not None:
+                self._recall_buffer.append(float(metrics["node_recall"]))
+                self._steps_buffer.append(float(metrics["steps"]))
+
+    def dump_logs(self, iteration: int = 0) -> None:
+        if self._recall_buffer:
+            self.logger.record("rollout/node_recall_mean", safe_mean(self._recall_buffer))
+            self.logger.record("rollout/steps_mean", safe_mean(self._steps_buffer))
+        super().dump_logs(iteration)
+
+    def _excluded_save_params(self) -> list[str]:
+        return [*super()._excluded_save_params(), "_last_seq_state", "_recall_buffer",
+                "_steps_buffer"]
+
+    def _clip_and_step(self, loss: torch.Tensor) -> float:
+        """Backward, clip the gradient norm to ``max_grad_norm``, step; returns the norm."""
+        self.policy.optimizer.zero_grad()
+        loss.backward()
+        norm = torch.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+        self.policy.optimizer.step()
+        return float(norm)

@@ -1,0 +1,183 @@
+"""Recurrent A2C: n-step advantage actor-critic on sequences (thesis 5.2, eq. 12).
+
+Collection follows sb3-contrib's ``RecurrentPPO.collect_rollouts``: the policy steps every env
+once per call with the memory carried across steps (reset where an episode starts), and the
+buffer keeps each env's memory from the rollout's first step. Training is SB3 ``A2C.train``
+over the whole rollout as one batch of ``n_envs`` sequences of ``n_steps``, replayed in time
+order from that stored memory (so an episode spanning two rollouts continues from the memory
+it had when acting; gradients stop at the rollout boundary, as in truncated BPTT).
+
+Loss = −mean(A·log π) + ``vf_coef``·MSE(V, R) − ``ent_coef``·mean(H) with GAE(``gae_lambda``)
+advantages (1.0: plain n-step returns); the critic bootstraps at truncation
+(``TimeLimit.truncated``) and at the rollout's end, never at termination (Stop).
+"""
+
+from __future__ import annotations
+
+from typing import Any, TypeVar
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from gymnasium import spaces
+from stable_baselines3.common.buffers import RolloutBuffer
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import explained_variance, obs_as_tensor
+from stable_baselines3.common.vec_env import VecEnv
+
+from sb3_essgg.algos.buffers import SequenceRolloutBuffer, SequenceSamples
+from sb3_essgg.algos.common import SequenceOnPolicyAlgorithm
+from sb3_essgg.policies import SequenceActorCriticPolicy
+from sb3_essgg.policies.sequence import clone_state, select_state
+
+SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
+
+
+class RecurrentA2C(SequenceOnPolicyAlgorithm):
+    """A2C for :class:`~sb3_essgg.policies.SequenceActorCriticPolicy` (LSTM, Transformer or
+    none), Dict observations and MultiDiscrete actions.
+
+    Args (thesis values as defaults: Table 8 and Table 2's A2C columns):
+        policy: ``"SequencePolicy"`` (alias ``"MultiInputPolicy"``) or the class.
+        learning_rate: 1e-4 (Adam: the policy's ``optimizer_class``).
+        n_steps: steps per env per update (40: an episode's length cap).
+        gamma: 0.99. gae_lambda: 1.0 (n-step returns). vf_coef: β_val 1. ent_coef: β_ent 0.03.
+        max_grad_norm: 0.5. normalize_advantage: off (as SB3 A2C).
+        Others as SB3's ``A2C``.
+    """
+
+    rollout_buffer: SequenceRolloutBuffer
+
+    def __init__(self, policy: str | type[SequenceActorCriticPolicy], env: GymEnv | str,
+                 learning_rate: float | Schedule = 1e-4, n_steps: int = 40,
+                 gamma: float = 0.99, gae_lambda: float = 1.0, ent_coef: float = 0.03,
+                 vf_coef: float = 1.0, max_grad_norm: float = 0.5,
+                 normalize_advantage: bool = False, stats_window_size: int = 100,
+                 tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
+                 verbose: int = 0, seed: int | None = None, device: torch.device | str = "cpu",
+                 _init_setup_model: bool = True) -> None:
+        super().__init__(policy, env, learning_rate=learning_rate, n_steps=n_steps,
+                         gamma=gamma, gae_lambda=gae_lambda, ent_coef=ent_coef,
+                         vf_coef=vf_coef, max_grad_norm=max_grad_norm, use_sde=False,
+                         sde_sample_freq=-1, stats_window_size=stats_window_size,
+                         tensorboard_log=tensorboard_log, policy_kwargs=policy_kwargs,
+                         verbose=verbose, seed=seed, device=device, _init_setup_model=False,
+                         supported_action_spaces=(spaces.Discrete, spaces.MultiDiscrete))
+        self.normalize_advantage = normalize_advantage
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        self._setup_lr_schedule()
+        self.set_random_seed(self.seed)
+        self.policy = self.policy_class(self.observation_space, self.action_space,
+                                        self.lr_schedule, **self.policy_kwargs)
+        self.policy = self.policy.to(self.device)
+        self.rollout_buffer = SequenceRolloutBuffer(
+            self.n_steps, self.observation_space, self.action_space, device=self.device,
+            gamma=self.gamma, gae_lambda=self.gae_lambda, n_envs=self.n_envs)
+        self._init_sequence_state()
+
+    def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
+                         rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
+        """Fill the buffer with ``n_rollout_steps`` steps per env (dropout off)."""
+        assert isinstance(rollout_buffer, SequenceRolloutBuffer)
+        assert self._last_obs is not None, "no previous observation"
+        self.policy.set_training_mode(False)
+        rollout_buffer.reset()
+        rollout_buffer.initial_state = clone_state(self._last_seq_state)
+        callback.on_rollout_start()
+        state = self._last_seq_state
+        n_steps = 0
+        dones = self._last_episode_starts
+        while n_steps < n_rollout_steps:
+            with torch.no_grad():
+                obs_tensor = obs_as_tensor(self._last_obs, self.device)
+                starts = torch.as_tensor(self._last_episode_starts, dtype=torch.float32,
+                                         device=self.device)
+                actions, values, log_probs, entropy, state = self.policy.act(
+                    obs_tensor, state, starts)
+            actions_np = actions.cpu().numpy()
+            new_obs, rewards, dones, infos = env.step(actions_np)
+            self.num_timesteps += env.num_envs
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+            n_steps += 1
+            if isinstance(self.action_space, spaces.Discrete):
+                actions_np = actions_np.reshape(-1, 1)
+            rewards = self._bootstrap_truncated(rewards, dones, infos, state)
+            rollout_buffer.add(self._last_obs, actions_np, rewards, self._last_episode_starts,
+                               values, log_probs, entropy=entropy)
+            self._last_obs = new_obs
+            self._last_episode_starts = dones
+            self._last_seq_state = state
+        with torch.no_grad():
+            last_values = self.policy.predict_values(
+                obs_as_tensor(new_obs, self.device), state,
+                torch.as_tensor(dones, dtype=torch.float32, device=self.device))
+        rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=dones)
+        callback.on_rollout_end()
+        return True
+
+    def _bootstrap_truncated(self, rewards: np.ndarray, dones: np.ndarray,
+                             infos: list[dict], state: tuple) -> np.ndarray:
+        """r += γ·V(terminal obs) where the episode was cut by the time limit (not Stop); the
+        terminal step continues the episode's memory (``state`` is after this step)."""
+        rewards = np.array(rewards, dtype=np.float32)
+        for idx, done in enumerate(dones):
+            info = infos[idx]
+            if not (done and info.get("TimeLimit.truncated", False)
+                    and info.get("terminal_observation") is not None):
+                continue
+            terminal_obs = self.policy.obs_to_tensor(info["terminal_observation"])[0]
+            with torch.no_grad():
+                value = self.policy.predict_values(
+                    terminal_obs, select_state(state, idx),
+                    torch.zeros(1, device=self.device))[0]
+            rewards[idx] += self.gamma * float(value)
+        return rewards
+
+    def evaluate_rollout(self, data: SequenceSamples
+                         ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The training forward pass: (values (N,), log_prob (N,), entropy (N,))."""
+        values, log_prob, entropy = self.policy.evaluate_actions(
+            data.observations, data.actions, data.initial_state, data.episode_starts)
+        return values.flatten(), log_prob, entropy
+
+    def train(self) -> None:
+        """One gradient step on the whole rollout (dropout on)."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        data = self.rollout_buffer.sequences()
+        values, log_prob, entropy = self.evaluate_rollout(data)
+        advantages = data.advantages
+        if self.normalize_advantage:
+            advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+        policy_loss = -(advantages * log_prob).mean()
+        value_loss = F.mse_loss(data.returns, values)
+        entropy_loss = -entropy.mean()
+        loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
+        grad_norm = self._clip_and_step(loss)
+        self._n_updates += 1
+        ev = explained_variance(self.rollout_buffer.values.flatten(),
+                                self.rollout_buffer.returns.flatten())
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/explained_variance", ev)
+        self.logger.record("train/entropy_loss", entropy_loss.item())
+        self.logger.record("train/entropy", -entropy_loss.item())
+        self.logger.record("train/policy_loss", policy_loss.item())
+        self.logger.record("train/value_loss", value_loss.item())
+        self.logger.record("train/loss", loss.item())
+        self.logger.record("train/grad_norm", grad_norm)
+
+    def learn(self: SelfRecurrentA2C, total_timesteps: int, callback: MaybeCallback = None,
+              log_interval: int = 100, tb_log_name: str = "RecurrentA2C",
+              reset_num_timesteps: bool = True, progress_bar: bool = False
+              ) -> SelfRecurrentA2C:
+        return super().learn(total_timesteps=total_timesteps, callback=callback,
+                             log_interval=log_interval, tb_log_name=tb_log_name,
+                             reset_num_timesteps=reset_num_timesteps,
+                             progress_bar=progress_bar)

@@ -1,0 +1,153 @@
+"""REINFORCE with batch-normalised Monte-Carlo returns (thesis 5.1, eq. 8); no critic.
+
+Each rollout steps all envs until ``n_episodes`` episodes have *ended* (an episode joins the
+batch only when complete; one still running carries over to the next batch). The update
+replays the batch of whole episodes from zero memory as one padded sequence batch and
+minimises −mean_t(Ĝ_t · log π(a_t|h_t)) − ``ent_coef``·mean_t H, with
+Ĝ = (G − mean(G)) / (std(G) + 1e-8) over all steps of the batch and G_t = Σ_k γ^k r_{t+k}.
+
+With ``n_envs=1`` (the thesis's single worker) every batch is strictly on-policy; with more
+envs, an episode running when the batch closes finishes under the next parameters, so its first
+steps are one update old.
+"""
+
+from __future__ import annotations
+
+from typing import Any, TypeVar
+
+import numpy as np
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.utils import obs_as_tensor
+from stable_baselines3.common.vec_env import VecEnv
+
+from sb3_essgg.algos.buffers import EpisodeBatch, EpisodeBuffer
+from sb3_essgg.algos.common import SequenceOnPolicyAlgorithm
+from sb3_essgg.policies import SequenceActorCriticPolicy
+
+SelfREINFORCE = TypeVar("SelfREINFORCE", bound="REINFORCE")
+
+
+def normalise_returns(returns: torch.Tensor, eps: float = 1e-8) -> torch.Tensor:
+    """(G − mean) / (std + eps) over the batch (population std: one step gives 0, not NaN)."""
+    return (returns - returns.mean()) / (returns.std(unbiased=False) + eps)
+
+
+class REINFORCE(SequenceOnPolicyAlgorithm):
+    """Monte-Carlo policy gradient for :class:`~sb3_essgg.policies.SequenceActorCriticPolicy`
+    (LSTM, Transformer or none); the policy's value head is left untrained.
+
+    Args:
+        policy: ``"SequencePolicy"`` (alias ``"MultiInputPolicy"``) or the class.
+        learning_rate: 1e-4 (Table 8; Adam). gamma: 0.99.
+        n_episodes: complete episodes per update (N in eq. 8).
+        ent_coef: optional entropy bonus (0: plain REINFORCE). normalize_returns: eq. 8.
+        max_grad_norm: 0.5.
+    """
+
+    rollout_buffer: EpisodeBuffer  # type: ignore[assignment]
+
+    def __init__(self, policy: str | type[SequenceActorCriticPolicy], env: GymEnv | str,
+                 learning_rate: float | Schedule = 1e-4, n_episodes: int = 10,
+                 gamma: float = 0.99, ent_coef: float = 0.0, max_grad_norm: float = 0.5,
+                 normalize_returns: bool = True, stats_window_size: int = 100,
+                 tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
+                 verbose: int = 0, seed: int | None = None, device: torch.device | str = "cpu",
+                 _init_setup_model: bool = True) -> None:
+        if n_episodes < 1:
+            raise ValueError(f"n_episodes={n_episodes!r}: expected ≥ 1")
+        # n_steps is unused (rollouts end on episodes); vf_coef/gae_lambda belong to critics.
+        super().__init__(policy, env, learning_rate=learning_rate, n_steps=1, gamma=gamma,
+                         gae_lambda=1.0, ent_coef=ent_coef, vf_coef=0.0,
+                         max_grad_norm=max_grad_norm, use_sde=False, sde_sample_freq=-1,
+                         stats_window_size=stats_window_size, tensorboard_log=tensorboard_log,
+                         policy_kwargs=policy_kwargs, verbose=verbose, seed=seed,
+                         device=device, _init_setup_model=False,
+                         supported_action_spaces=(spaces.Discrete, spaces.MultiDiscrete))
+        self.n_episodes = int(n_episodes)
+        self.normalize_returns = normalize_returns
+        if _init_setup_model:
+            self._setup_model()
+
+    def _setup_model(self) -> None:
+        self._setup_lr_schedule()
+        self.set_random_seed(self.seed)
+        self.policy = self.policy_class(self.observation_space, self.action_space,
+                                        self.lr_schedule, **self.policy_kwargs)
+        self.policy = self.policy.to(self.device)
+        self.rollout_buffer = EpisodeBuffer(self.observation_space, self.action_space,
+                                            self.device, self.gamma, self.n_envs)
+        self._init_sequence_state()
+
+    def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
+                         rollout_buffer: EpisodeBuffer, n_rollout_steps: int) -> bool:
+        """Step until ``n_episodes`` episodes are complete (``n_rollout_steps`` is ignored)."""
+        assert self._last_obs is not None, "no previous observation"
+        if rollout_buffer.n_envs != env.num_envs:  # env replaced after loading
+            rollout_buffer = self.rollout_buffer = EpisodeBuffer(
+                self.observation_space, self.action_space, self.device, self.gamma,
+                env.num_envs)
+        self.policy.set_training_mode(False)
+        rollout_buffer.reset()
+        callback.on_rollout_start()
+        state = self._last_seq_state
+        while len(rollout_buffer.complete) < self.n_episodes:
+            with torch.no_grad():
+                obs_tensor = obs_as_tensor(self._last_obs, self.device)
+                starts = torch.as_tensor(self._last_episode_starts, dtype=torch.float32,
+                                         device=self.device)
+                actions, _, log_probs, entropy, state = self.policy.act(obs_tensor, state,
+                                                                        starts)
+            actions_np = actions.cpu().numpy()
+            new_obs, rewards, dones, infos = env.step(actions_np)
+            self.num_timesteps += env.num_envs
+            callback.update_locals(locals())
+            if not callback.on_step():
+                return False
+            self._update_info_buffer(infos, dones)
+            rollout_buffer.add(self._last_obs, actions_np, rewards, self._last_episode_starts,
+                               dones, log_probs, entropy)
+            self._last_obs = new_obs
+            self._last_episode_starts = dones
+            self._last_seq_state = state
+        callback.on_rollout_end()
+        return True
+
+    def evaluate_batch(self, batch: EpisodeBatch) -> tuple[torch.Tensor, torch.Tensor]:
+        """The training forward pass: (log_prob (M,), entropy (M,)) of the batch's steps."""
+        zero = self.policy.initial_state(batch.mask.shape[1])
+        _, log_prob, entropy = self.policy.evaluate_actions(
+            batch.observations, batch.actions, zero, batch.episode_starts, mask=batch.mask)
+        return log_prob, entropy
+
+    def train(self) -> None:
+        """One gradient step on the batch of complete episodes (dropout on)."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
+        batch = self.rollout_buffer.batch()
+        log_prob, entropy = self.evaluate_batch(batch)
+        weights = normalise_returns(batch.returns) if self.normalize_returns else batch.returns
+        policy_loss = -(weights * log_prob).mean()
+        entropy_loss = -entropy.mean()
+        loss = policy_loss + self.ent_coef * entropy_loss
+        grad_norm = self._clip_and_step(loss)
+        self._n_updates += 1
+        self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
+        self.logger.record("train/policy_loss", policy_loss.item())
+        self.logger.record("train/entropy_loss", entropy_loss.item())
+        self.logger.record("train/entropy", -entropy_loss.item())
+        self.logger.record("train/loss", loss.item())
+        self.logger.record("train/grad_norm", grad_norm)
+        self.logger.record("train/batch_episodes", len(batch.lengths))
+        self.logger.record("train/batch_steps", int(batch.lengths.sum()))
+        self.logger.record("train/return_mean", float(np.mean(batch.episode_returns)))
+
+    def learn(self: SelfREINFORCE, total_timesteps: int, callback: MaybeCallback = None,
+              log_interval: int = 1, tb_log_name: str = "REINFORCE",
+              reset_num_timesteps: bool = True, progress_bar: bool = False) -> SelfREINFORCE:
+        return super().learn(total_timesteps=total_timesteps, callback=callback,
+                             log_interval=log_interval, tb_log_name=tb_log_name,
+                             reset_num_timesteps=reset_num_timesteps,
+                             progress_bar=progress_bar)

@@ -1,0 +1,298 @@
+"""RecurrentA2C and REINFORCE: training replays equal acting, bootstrapping, episode batches,
+learning a memory task, save/load, and rl-zoo training + evaluation end to end."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.torch_layers import CombinedExtractor
+
+import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg.algos import (
+    REINFORCE,
+    RecurrentA2C,
+    discounted_returns,
+    normalise_returns,
+    register_zoo,
+)
+from sb3_essgg.checkpoints import experiment_dir
+
+ROOT = Path(__file__).resolve().parents[1]
+TOL = 1e-5
+ESSGG_KWARGS = dict(scenes=["FloorPlan4"], observe_rgb=False, max_steps=6)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def one_thread():
+    """Small models on a shared 2-core machine: one intra-op thread is several times faster
+    than two competing with other processes."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def tiny(sequence_model: str, essgg: bool = True, width: int = 16) -> dict:
+    """policy_kwargs of a tiny policy (ESSGG extractor with 8-wide graphs, or flat Box obs)."""
+    extractor = (dict(features_extractor_kwargs=dict(vision="none", graph_hidden=8,
+                                                     graph_heads=2)) if essgg else
+                 dict(features_extractor_class=CombinedExtractor, features_extractor_kwargs={}))
+    return dict(sequence_model=sequence_model, hidden_dim=width, n_layers=1, n_heads=2,
+                ff_dim=width, dropout=0.1, context_window=40, trunk_arch=[width],
+                net_arch=dict(pi=[width], vf=[width]), **extractor)
+
+
+def essgg_env(n_envs: int = 2):
+    return make_vec_env("ESSGG-v0", n_envs=n_envs, seed=0, env_kwargs=ESSGG_KWARGS)
+
+
+class CueEnv(gym.Env):
+    """Memory task: a cue c ∈ {0, 1, 2} is visible at step 0 only; at step 2 (the last) the
+    reward is 1 iff move == c. A clock is observed, so only the cue needs memory: without
+    memory the best return is 1/3."""
+
+    def __init__(self) -> None:
+        self.observation_space = spaces.Dict({"cue": spaces.Box(0, 1, (3,), np.float32),
+                                              "clock": spaces.Box(0, 1, (1,), np.float32)})
+        self.action_space = spaces.MultiDiscrete([3, 2])
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        cue = np.zeros(3, np.float32)
+        if self.t == 0:
+            cue[self.cue] = 1.0
+        return {"cue": cue, "clock": np.array([self.t / 2], np.float32)}
+
+    def reset(self, *, seed=None, options=None):
+        super().reset(seed=seed)
+        self.t, self.cue = 0, int(self.np_random.integers(3))
+        return self._obs(), {}
+
+    def step(self, action):
+        last = self.t == 2
+        reward = float(last and int(action[0]) == self.cue)
+        self.t += 1
+        return self._obs(), reward, last, False, {}
+
+
+class EndEnv(CueEnv):
+    """Two-step episodes with zero reward that alternately terminate and truncate."""
+
+    episodes = 0
+
+    def step(self, action):
+        self.t += 1
+        if self.t < 2:
+            return self._obs(), 0.0, False, False, {}
+        self.episodes += 1
+        odd = self.episodes % 2 == 1
+        return self._obs(), 0.0, odd, not odd, {}
+
+
+def mean_return(model, n_envs: int = 8, episodes: int = 96) -> float:
+    env = make_vec_env(CueEnv, n_envs=n_envs, seed=123)
+    obs, state, starts = env.reset(), None, np.ones(n_envs, bool)
+    total = done = 0.0
+    while done < episodes:
+        action, state = model.predict(obs, state=state, episode_start=starts,
+                                      deterministic=True)
+        obs, reward, starts, _ = env.step(action)
+        total, done = total + reward.sum(), done + starts.sum()
+    return total / done
+
+
+@pytest.mark.parametrize("sequence_model", ["lstm", "transformer", "none"])
+def test_a2c_training_replay_equals_rollout(sequence_model: str) -> None:
+    model = RecurrentA2C("SequencePolicy", essgg_env(), n_steps=8, seed=0,
+                         policy_kwargs=tiny(sequence_model))
+    model.learn(16)  # an update, so the next rollout starts mid-episode with old memory
+    _, callback = model._setup_learn(8, None, reset_num_timesteps=False)
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, model.n_steps)
+    data = model.rollout_buffer.sequences()
+    assert data.episode_starts[1:].sum() > 0  # episode boundaries inside the batch
+    if sequence_model != "none":
+        assert data.episode_starts[0].sum() < 2  # some env continues an episode …
+        assert any(s.abs().sum() > 0 for s in data.initial_state)  # … from stored memory
+    model.policy.set_training_mode(False)
+    with torch.no_grad():
+        values, log_prob, entropy = model.evaluate_rollout(data)
+    assert torch.allclose(values, data.old_values, atol=TOL)
+    assert torch.allclose(log_prob, data.old_log_prob, atol=TOL)
+    assert torch.allclose(entropy, data.old_entropy, atol=TOL)
+    model.policy.set_training_mode(True)  # dropout on: the check above is not vacuous
+    if sequence_model == "transformer":
+        with torch.no_grad():
+            assert not torch.allclose(model.evaluate_rollout(data)[1], data.old_log_prob,
+                                      atol=TOL)
+
+
+@pytest.mark.parametrize("sequence_model", ["lstm", "transformer", "none"])
+def test_reinforce_training_replay_equals_rollout(sequence_model: str) -> None:
+    model = REINFORCE("SequencePolicy", essgg_env(), n_episodes=4, seed=0,
+                      policy_kwargs=tiny(sequence_model))
+    _, callback = model._setup_learn(8, None, reset_num_timesteps=True)
+    # Two rollouts without an update: the second batch holds episodes begun in the first.
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, 0)
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, 0)
+    batch = model.rollout_buffer.batch()
+    assert len(batch.lengths) >= 4 and batch.mask.sum() == batch.lengths.sum()
+    assert len(set(batch.lengths.tolist())) > 1  # padding is exercised
+    model.policy.set_training_mode(False)
+    with torch.no_grad():
+        log_prob, entropy = model.evaluate_batch(batch)
+    assert torch.allclose(log_prob, batch.old_log_prob, atol=TOL)
+    assert torch.allclose(entropy, batch.old_entropy, atol=TOL)
+
+
+def test_reinforce_batches_complete_episodes_and_normalises_returns() -> None:
+    np.testing.assert_allclose(discounted_returns(np.array([1.0, 0.0, 2.0]), 0.5),
+                               [1.5, 1.0, 2.0])
+    g = normalise_returns(torch.tensor([1.0, 2.0, 3.0, 6.0]))
+    assert abs(float(g.mean())) < 1e-6 and abs(float(g.std(unbiased=False)) - 1) < 1e-5
+    assert float(normalise_returns(torch.tensor([4.0]))) == 0.0  # one step: no NaN
+
+    class Lengths(BaseCallback):
+        def _on_step(self) -> bool:
+            for info in self.locals["infos"]:
+                if "episode_metrics" in info:
+                    self.steps.append(int(info["episode_metrics"]["steps"]))
+            return True
+
+    model = REINFORCE("SequencePolicy", essgg_env(), n_episodes=3, seed=1,
+                      policy_kwargs=tiny("none"))
+    lengths = Lengths()
+    lengths.steps = []
+    model.learn(1, callback=lengths)  # one rollout + one update
+    batch = model.rollout_buffer.batch()
+    # Exactly the episodes that ended during the rollout, each whole, step 0 first.
+    assert sorted(batch.lengths.tolist()) == sorted(lengths.steps) and len(lengths.steps) >= 3
+    assert model.num_timesteps >= batch.lengths.sum() - 2
+    assert bool(batch.episode_starts[0].all()) and batch.episode_starts[1:].sum() == 0
+    rewards = batch.returns.numpy()
+    assert np.isfinite(rewards).all()
+
+
+@pytest.mark.parametrize("sequence_model", ["lstm", "none"])
+def test_a2c_bootstraps_at_truncation_only(sequence_model: str) -> None:
+    raw: list[np.ndarray] = []
+
+    class Raw(BaseCallback):
+        def _on_step(self) -> bool:
+            raw.append(np.array(self.locals["rewards"]))
+            return True
+
+    model = RecurrentA2C("SequencePolicy", make_vec_env(EndEnv, n_envs=2, seed=0), n_steps=8,
+                         gamma=0.5, seed=0, policy_kwargs=tiny(sequence_model, essgg=False))
+    _, callback = model._setup_learn(16, Raw(), reset_num_timesteps=True)
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, model.n_steps)
+    bonus = model.rollout_buffer.rewards - np.stack(raw)  # γ·V(terminal) or 0
+    ends = model.rollout_buffer.episode_starts[1:].astype(bool)  # step t ended an episode
+    # Every env alternates terminate / truncate, so ends alternate zero / non-zero bonus.
+    per_env = {i: bonus[:-1][ends[:, i], i] for i in range(2)}
+    for vals in per_env.values():
+        assert len(vals) >= 2
+        nonzero = np.abs(vals) > 1e-7
+        assert (nonzero[1:] != nonzero[:-1]).all()
+    assert np.abs(bonus[:-1][~ends]).max() < 1e-7  # never inside an episode
+    if sequence_model == "none":  # the bonus is γ·V(terminal obs) exactly
+        obs = {"cue": torch.zeros(1, 3), "clock": torch.ones(1, 1)}
+        with torch.no_grad():
+            v = float(model.policy.predict_values(obs, (), torch.zeros(1)))
+        assert np.allclose(np.abs(bonus[np.abs(bonus) > 1e-7]), abs(0.5 * v), atol=1e-5)
+
+
+@pytest.mark.parametrize("algo", ["recurrent_a2c", "reinforce"])
+@pytest.mark.parametrize("sequence_model", ["lstm", "transformer"])
+def test_learns_memory_task(algo: str, sequence_model: str) -> None:
+    env = make_vec_env(CueEnv, n_envs=8, seed=0)
+    kwargs = dict(learning_rate=3e-3, ent_coef=0.01, seed=0,
+                  policy_kwargs=dict(tiny(sequence_model, False, 32), dropout=0.0))
+    model = (RecurrentA2C("SequencePolicy", env, n_steps=6, **kwargs) if algo == "recurrent_a2c"
+             else REINFORCE("SequencePolicy", env, n_episodes=16, **kwargs))
+    before = mean_return(model)
+    model.learn(6000)
+    after = mean_return(model)
+    assert before < 0.5 and after > 0.9, (before, after)
+
+
+def test_feed_forward_cannot_solve_memory_task() -> None:
+    env = make_vec_env(CueEnv, n_envs=8, seed=0)
+    model = RecurrentA2C("SequencePolicy", env, n_steps=6, learning_rate=3e-3, ent_coef=0.01,
+                         seed=0, policy_kwargs=tiny("none", False, 32))
+    model.learn(6000)
+    assert mean_return(model) < 0.5  # the task needs memory: chance is 1/3
+
+
+@pytest.mark.parametrize("algo", [RecurrentA2C, REINFORCE])
+def test_save_load_round_trip(algo, tmp_path) -> None:
+    extra = dict(n_steps=4) if algo is RecurrentA2C else dict(n_episodes=2)
+    model = algo("SequencePolicy", essgg_env(1), seed=0, policy_kwargs=tiny("transformer"),
+                 **extra)
+    model.learn(8)
+    model.save(tmp_path / "m.zip")
+    loaded = algo.load(tmp_path / "m.zip", env=essgg_env(1))
+    env = gym.make("ESSGG-v0", **ESSGG_KWARGS)
+    obs, _ = env.reset(seed=3)
+    s1 = s2 = None
+    for step in range(4):
+        a1, s1 = model.predict(obs, state=s1, episode_start=np.array([step == 0]),
+                               deterministic=True)
+        a2, s2 = loaded.predict(obs, state=s2, episode_start=np.array([step == 0]),
+                                deterministic=True)
+        assert np.array_equal(a1, a2) and all(np.allclose(x, y) for x, y in zip(s1, s2,
+                                                                               strict=True))
+        obs, *_ = env.step(a1)
+    loaded.learn(8)  # training continues after loading
+
+
+ZOO_CONF = '''
+hyperparams = {"ESSGG-v0": {
+    "policy": "SequencePolicy", "n_timesteps": 1000, "n_envs": 2, %(algo_kwargs)s,
+    "learning_rate": 1e-4, "max_grad_norm": 0.5,
+    "policy_kwargs": %(policy_kwargs)r,
+    "env_kwargs": {"scenes": ["FloorPlan4"], "observe_rgb": False, "max_steps": 8},
+    "callback": "sb3_essgg.callbacks.EpisodeMetricsCallback",
+}}
+'''
+ZOO_RUN = ("import sys, sb3_essgg.algos, train; sb3_essgg.algos.register_zoo(); "
+           "sys.argv = ['train.py', *sys.argv[1:]]; train.main()")
+
+
+@pytest.mark.parametrize(("algo", "sequence_model", "algo_kwargs"), [
+    ("recurrent_a2c", "transformer", '"n_steps": 8, "ent_coef": 0.03, "vf_coef": 1.0'),
+    ("reinforce", "lstm", '"n_episodes": 4'),
+])
+def test_zoo_trains_logs_and_evaluates(algo, sequence_model, algo_kwargs, tmp_path) -> None:
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    from sb3_essgg import evaluate
+
+    conf = tmp_path / "conf.py"
+    conf.write_text(ZOO_CONF % dict(algo_kwargs=algo_kwargs,
+                                    policy_kwargs=tiny(sequence_model)))
+    cmd = [sys.executable, "-c", ZOO_RUN, "--algo", algo, "--env", "ESSGG-v0", "-n", "64",
+           "-f", str(tmp_path / "logs"), "--seed", "0", "--conf-file", str(conf),
+           "-tb", str(tmp_path / "tb"), "--log-interval", "1", "--num-threads", "1"]
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    assert (experiment_dir(tmp_path / "logs", algo) / "ESSGG-v0.zip").is_file()
+    events = EventAccumulator(str(next((tmp_path / "tb").rglob("events.out.*")).parent))
+    events.Reload()
+    tags = set(events.Tags()["scalars"])
+    expected = {"train/policy_loss", "train/entropy", "rollout/node_recall_mean",
+                "rollout/steps_mean", "essgg/node_recall"}
+    if algo == "recurrent_a2c":
+        expected |= {"train/value_loss", "train/explained_variance"}
+    assert expected <= tags, expected - tags
+    register_zoo()
+    results = evaluate.main(["--algo", algo, "-f", str(tmp_path / "logs"), "--scenes",
+                             "FloorPlan14", "--episodes", "2", "--max-steps", "5"])
+    assert results["every_step"][algo]["summary"]["overall"]["episodes"] == 2
