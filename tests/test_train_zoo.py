@@ -94,6 +94,11 @@ def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
     assert list((tmp_path / "ev" / "a2c_every_step").glob("*.png"))
     with pytest.raises(FileNotFoundError, match="best_model"):
         evaluate.main(["--algo", "a2c", "-f", str(tmp_path / "logs"), "--load-best"])
+    enjoy = subprocess.run([sys.executable, str(ROOT / "enjoy.py"), "--algo", "a2c", "--env",
+                            "ESSGG-v0", "-f", str(tmp_path / "logs"), "-n", "45", "--no-render"],
+                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert enjoy.returncode == 0, enjoy.stderr[-3000:]
+    assert "Mean episode length" in enjoy.stdout
     base = ["--algo", "a2c", "-f", str(tmp_path / "logs"), "--scenes", "FloorPlan14",
             "--episodes", "1", "--visibility-update", "once_per_pose"]
     with pytest.raises(ValueError, match="trained with visibility_update='every_step'"):
