@@ -117,3 +117,26 @@ def test_a2c_learns_saves_and_reloads_identically(tmp_path):
         a1, _ = model.predict(o, deterministic=True)
         a2, _ = loaded.predict(o, deterministic=True)
         np.testing.assert_array_equal(a1, a2)
+
+
+def test_sb3_ortho_init_keeps_imagenet_backbone(tmp_path):
+    """SB3's ortho_init re-initialises the extractor's Linear/Conv layers; loaded ResNet weights
+    must survive it while the rest is initialised as SB3 intends."""
+    from torchvision.models import resnet18
+
+    torch.manual_seed(3)
+    weights = tmp_path / "resnet18.pth"
+    torch.save(resnet18(weights=None).state_dict(), weights)
+    env = gym.make("ESSGG-v0", scenes="FloorPlan4", image_size=64)
+    model = A2C("MultiInputPolicy", env, n_steps=4, device="cpu", seed=0, policy_kwargs={
+        "features_extractor_class": ESSGGExtractor,
+        "features_extractor_kwargs": {"vision": "frozen", "vision_weights": str(weights),
+                                      "graph_hidden": 16}})
+    ext = model.policy.features_extractor
+    saved = torch.load(weights, weights_only=True)
+    for key, value in ext.backbone.state_dict().items():
+        if key in saved:
+            torch.testing.assert_close(value, saved[key], msg=key)
+    # ortho_init did run on the other streams: orthogonal rows have unit-ish norms.
+    w = ext.vision_proj.weight.detach()
+    torch.testing.assert_close(w @ w.T, 2.0 * torch.eye(w.shape[0]), atol=1e-4, rtol=1e-4)

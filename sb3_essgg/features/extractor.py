@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Callable
 
 import torch
 from gymnasium import spaces
@@ -56,6 +57,7 @@ def resnet18_backbone(weights: str | os.PathLike | None = None) -> nn.Module:
     path = weights or os.path.join(torch.hub.get_dir(), "checkpoints", RESNET18_FILE)
     if os.path.isfile(path):
         net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
+        net.pretrained_from = str(path)  # lets the extractor protect it from SB3's ortho_init
     elif weights is not None:
         raise FileNotFoundError(f"vision_weights={str(weights)!r} does not exist")
     else:
@@ -73,12 +75,14 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         vision: ``"finetune"`` | ``"frozen"`` | ``"none"``.
         vision_weights: optional path of ResNet18 ImageNet weights.
         vision_dim, action_dim, graph_hidden, graph_heads, graph_layers: stream sizes.
+        pretrained_encoder: optional ``encoder.pt`` of :mod:`sb3_essgg.imitation.pretrain`
+            loaded into this extractor (strict; kwargs must match); SB3's ortho_init skips it.
     """
 
     def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",
                  vision_weights: str | None = None, vision_dim: int = 512,
                  action_dim: int = 32, graph_hidden: int = 256, graph_heads: int = 4,
-                 graph_layers: int = 2) -> None:
+                 graph_layers: int = 2, pretrained_encoder: str | None = None) -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
         needs = "rgb_features" if vision == "cached" else "rgb"
@@ -100,6 +104,31 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         self.action_embedding = nn.Linear(n_actions, action_dim, bias=False)
         self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
         self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
+        # --- imitation warm start (issue 5.3): load an ``encoder.pt`` of imitation.pretrain ---
+        self.pretrained_encoder = pretrained_encoder
+        if pretrained_encoder is not None:
+            from sb3_essgg.imitation.model import load_pretrained_encoder  # lazy: no cycle
+
+            load_pretrained_encoder(self, pretrained_encoder, dict(
+                vision=vision, vision_dim=vision_dim, action_dim=action_dim,
+                graph_hidden=graph_hidden, graph_heads=graph_heads, graph_layers=graph_layers))
+
+    def apply(self, fn: Callable[[nn.Module], None]) -> ESSGGExtractor:
+        # SB3's ortho_init calls features_extractor.apply(partial(init_weights, gain)) after
+        # building the extractor, which would overwrite loaded weights: a pretrained encoder
+        # keeps all of them, ImageNet weights keep the backbone (all other fns run as usual).
+        name = getattr(getattr(fn, "func", fn), "__name__", "")
+        if name == "init_weights":
+            if self.pretrained_encoder is not None:
+                return self
+            backbone = getattr(self, "backbone", None)
+            if getattr(backbone, "pretrained_from", None):
+                for child in self.children():
+                    if child is not backbone:
+                        child.apply(fn)
+                return self
+        return super().apply(fn)
+        # --- end of imitation warm start ---
 
     def train(self, mode: bool = True) -> ESSGGExtractor:
         super().train(mode)

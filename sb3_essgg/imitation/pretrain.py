@@ -1,0 +1,255 @@
+"""Imitation pretraining of the feature encoder (thesis 6.4.2): behavioural cloning.
+
+Usage::
+
+    python -m sb3_essgg.imitation.pretrain --demos data/demos --out logs/pretrain \
+        [--vision none|cached|frozen|finetune] [--epochs 100] [--patience 10] \
+        [--batch-size 8] [--lr 1e-4] [--seed 0] [--resume] [--graph-hidden 256] \
+        [--lstm-hidden 512]
+
+An :class:`~sb3_essgg.imitation.model.ImitationAgent` (extractor + 2-layer LSTM + MLP head)
+learns the expert's flat action with class-weighted cross-entropy (weights ∝ 1 / frequency in
+the training split), Adam, gradient clipping 0.5, on an 85/15 split *by trajectory*. Each epoch
+it validates; the best validation top-1 accuracy (ties: lower loss) is checkpointed, and
+``--patience`` epochs without improvement stop training. Files in ``--out`` (all written
+atomically: temporary file, then ``os.replace``):
+
+* ``encoder.pt`` — the best epoch's extractor (see :func:`~sb3_essgg.imitation.model.save_encoder`),
+  for ``ESSGGExtractor(pretrained_encoder=…)``; the LSTM and head are discarded (thesis);
+* ``best.pt`` — the whole best agent; ``state.pt`` — resumable state after the last epoch;
+* ``metrics.json`` — per-epoch train/val loss and top-1 accuracy, the split and the weights.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch.utils.data import DataLoader, Subset
+from tqdm import tqdm
+
+from sb3_essgg.envs.essgg_env import N_ACTIONS
+from sb3_essgg.expert.generate import load_demos
+from sb3_essgg.features.extractor import VISION_MODES
+from sb3_essgg.imitation.dataset import (
+    PadCollate,
+    TrajectoryDataset,
+    add_cached_features,
+    class_weights,
+    label_counts,
+    observation_space_for,
+    split_by_trajectory,
+)
+from sb3_essgg.imitation.model import ImitationAgent, atomic_torch_save, save_encoder
+
+GRAD_CLIP = 0.5  # thesis Table 8
+#: Config entries that may change on --resume (they do not change what an epoch computes).
+RESUMABLE_CHANGES = ("epochs", "patience", "device", "progress")
+
+
+def _write_json(path: Path, data: Any) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def run_epoch(agent: ImitationAgent, loader: DataLoader, weights: torch.Tensor,
+              device: torch.device, optimizer: torch.optim.Optimizer | None = None,
+              progress: bool = False, desc: str = "") -> dict[str, float]:
+    """One pass over ``loader``; trains when ``optimizer`` is given, else evaluates.
+
+    Returns ``loss`` (class-weighted cross-entropy over all valid steps, i.e. Σ w_y·nll / Σ w_y),
+    ``accuracy`` (top-1 over valid steps) and ``balanced_accuracy`` (mean per-class recall)."""
+    train = optimizer is not None
+    agent.train(train)
+    loss_sum = weight_sum = 0.0
+    preds, targets = [], []
+    with torch.set_grad_enabled(train):
+        for batch in tqdm(loader, desc=desc, leave=False, disable=not progress, unit="batch"):
+            batch = batch.to(device)
+            logits = agent(batch.obs, batch.lengths)  # (N, 15), valid steps only
+            labels = batch.labels[batch.mask]  # (N,), same row-major order
+            w_sum = weights[labels].sum()
+            loss = F.cross_entropy(logits, labels, weight=weights, reduction="sum")
+            if train:
+                optimizer.zero_grad(set_to_none=True)
+                (loss / w_sum.clamp_min(1e-12)).backward()  # the batch's weighted mean
+                torch.nn.utils.clip_grad_norm_(agent.parameters(), GRAD_CLIP)
+                optimizer.step()
+            loss_sum += float(loss.detach())
+            weight_sum += float(w_sum)
+            preds.append(logits.argmax(-1).cpu())
+            targets.append(labels.cpu())
+    pred, target = torch.cat(preds), torch.cat(targets)
+    recalls = [float((pred[target == c] == c).float().mean()) for c in target.unique()]
+    return {"loss": loss_sum / max(weight_sum, 1e-12),
+            "accuracy": float((pred == target).float().mean()),
+            "balanced_accuracy": float(np.mean(recalls))}
+
+
+def pretrain(demos: str | os.PathLike = "data/demos", out: str | os.PathLike = "logs/pretrain",
+             vision: str = "none", epochs: int = 100, patience: int = 10, batch_size: int = 8,
+             lr: float = 1e-4, seed: int = 0, resume: bool = False, graph_hidden: int = 256,
+             graph_heads: int = 4, graph_layers: int = 2, lstm_hidden: int = 512,
+             lstm_layers: int = 2, head_hidden: int = 512, val_fraction: float = 0.15,
+             vision_weights: str | None = None, cache_dir: str | None = None,
+             device: str = "cpu", progress: bool = True) -> dict[str, Any]:
+    """Train, checkpoint and early-stop as described in the module docstring; returns the
+    content of ``metrics.json``."""
+    if vision not in VISION_MODES:
+        raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    dev = torch.device(device)
+    trajectories = load_demos(demos)
+    if vision == "cached":
+        add_cached_features(trajectories, vision_weights, cache_dir)
+    space = observation_space_for(trajectories, vision)
+    dataset = TrajectoryDataset(trajectories, space)
+    names = [Path(n).name for n in dataset.names]
+    train_idx, val_idx = split_by_trajectory(len(dataset), val_fraction, seed)
+    weights = class_weights(dataset.subset_labels(train_idx)).to(dev)
+    extractor_kwargs: dict[str, Any] = {"vision": vision, "graph_hidden": graph_hidden,
+                                        "graph_heads": graph_heads, "graph_layers": graph_layers}
+    if vision_weights and vision in ("finetune", "frozen"):
+        extractor_kwargs["vision_weights"] = vision_weights
+    config = {"demo_files": names, "vision": vision, "epochs": epochs, "patience": patience,
+              "batch_size": batch_size, "lr": lr, "seed": seed, "val_fraction": val_fraction,
+              "extractor_kwargs": extractor_kwargs, "lstm_hidden": lstm_hidden,
+              "lstm_layers": lstm_layers, "head_hidden": head_hidden, "grad_clip": GRAD_CLIP,
+              "device": device, "progress": progress}
+
+    torch.manual_seed(seed)
+    agent = ImitationAgent(space, extractor_kwargs, lstm_hidden, lstm_layers, head_hidden).to(dev)
+    optimizer = torch.optim.Adam([p for p in agent.parameters() if p.requires_grad], lr=lr)
+    collate = PadCollate(space)
+    train_labels = dataset.subset_labels(train_idx)
+    val_labels = dataset.subset_labels(val_idx)
+    majority = int(torch.bincount(train_labels, minlength=N_ACTIONS).argmax())
+    metrics: dict[str, Any] = {
+        "config": config,
+        "split": {"train": [names[i] for i in train_idx], "val": [names[i] for i in val_idx]},
+        "train_steps": int(train_labels.numel()), "val_steps": int(val_labels.numel()),
+        "train_label_counts": label_counts(train_labels),
+        "class_weights": [round(float(w), 6) for w in weights.cpu()],
+        "majority_class": majority,
+        "majority_val_accuracy": float((val_labels == majority).float().mean()),
+        "history": [], "best_epoch": None, "best_val_accuracy": None, "best_val_loss": None,
+        "stopped": None, "encoder": str(out / "encoder.pt"),
+    }
+    start, bad_epochs = 1, 0
+    state_path = out / "state.pt"
+    if resume and state_path.is_file():
+        state = torch.load(state_path, map_location=dev, weights_only=True)
+        old = {k: v for k, v in state["metrics"]["config"].items() if k not in RESUMABLE_CHANGES}
+        new = {k: v for k, v in config.items() if k not in RESUMABLE_CHANGES}
+        if old != new:
+            diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+            raise ValueError(f"--resume: {state_path} was written with other settings ({diff});"
+                             " use another --out or drop --resume")
+        agent.load_state_dict(state["agent"])
+        optimizer.load_state_dict(state["optimizer"])
+        metrics.update({k: state["metrics"][k] for k in (
+            "history", "best_epoch", "best_val_accuracy", "best_val_loss", "stopped")})
+        start, bad_epochs = int(state["epoch"]) + 1, int(state["bad_epochs"])
+        if metrics["stopped"] == "early" and bad_epochs >= patience:
+            start = epochs + 1  # stopped early, and still would with this --patience
+        metrics["config"] = config
+    val_loader = DataLoader(Subset(dataset, val_idx), batch_size=batch_size, shuffle=False,
+                            collate_fn=collate)
+    bar = tqdm(range(start, epochs + 1), desc="pretrain", unit="epoch", disable=not progress,
+               initial=start - 1, total=epochs)
+    for epoch in bar:
+        t0 = time.perf_counter()
+        # A per-epoch generator: the shuffle of epoch k is the same whether or not resumed.
+        gen = torch.Generator().manual_seed(seed * 100_003 + epoch)
+        train_loader = DataLoader(Subset(dataset, train_idx), batch_size=batch_size,
+                                  shuffle=True, generator=gen, collate_fn=collate)
+        tr = run_epoch(agent, train_loader, weights, dev, optimizer, progress, "train")
+        va = run_epoch(agent, val_loader, weights, dev, None, progress, "val")
+        row = {"epoch": epoch, "train_loss": tr["loss"], "train_accuracy": tr["accuracy"],
+               "val_loss": va["loss"], "val_accuracy": va["accuracy"],
+               "val_balanced_accuracy": va["balanced_accuracy"],
+               "seconds": round(time.perf_counter() - t0, 3)}
+        metrics["history"].append(row)
+        best_acc, best_loss = metrics["best_val_accuracy"], metrics["best_val_loss"]
+        if best_acc is None or va["accuracy"] > best_acc or (
+                va["accuracy"] == best_acc and va["loss"] < best_loss):
+            metrics.update(best_epoch=epoch, best_val_accuracy=va["accuracy"],
+                           best_val_loss=va["loss"])
+            bad_epochs = 0
+            atomic_torch_save({"agent": agent.state_dict(), "epoch": epoch, "metrics": row,
+                               "config": config}, out / "best.pt")
+            save_encoder(out / "encoder.pt", agent.extractor, extractor_kwargs, space,
+                         extra={"epoch": epoch, "val_accuracy": va["accuracy"],
+                                "demos": str(demos)})
+        else:
+            bad_epochs += 1
+        metrics["stopped"] = ("early" if bad_epochs >= patience
+                              else "epochs" if epoch == epochs else None)
+        # Best files first, then the state: a crash in between only repeats this epoch.
+        atomic_torch_save({"agent": agent.state_dict(), "optimizer": optimizer.state_dict(),
+                           "epoch": epoch, "bad_epochs": bad_epochs, "metrics": metrics},
+                          state_path)
+        _write_json(out / "metrics.json", metrics)
+        bar.set_postfix(loss=f"{tr['loss']:.3f}", acc=f"{tr['accuracy']:.3f}",
+                        val_acc=f"{va['accuracy']:.3f}", best=metrics["best_epoch"])
+        if metrics["stopped"] == "early":
+            break
+    bar.close()
+    _write_json(out / "metrics.json", metrics)
+    return metrics
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    p = argparse.ArgumentParser(description="Imitation pretraining of the ESSGG encoder.")
+    p.add_argument("--demos", type=Path, default=Path("data/demos"))
+    p.add_argument("--out", type=Path, default=Path("logs/pretrain"))
+    p.add_argument("--vision", choices=VISION_MODES, default="none")
+    p.add_argument("--epochs", type=int, default=100)
+    p.add_argument("--patience", type=int, default=10,
+                   help="stop after this many epochs without a better validation accuracy")
+    p.add_argument("--batch-size", type=int, default=8)
+    p.add_argument("--lr", type=float, default=1e-4)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--resume", action="store_true", help="continue from OUT/state.pt")
+    p.add_argument("--graph-hidden", type=int, default=256,
+                   help="HGT width; match the RL policy's graph_hidden")
+    p.add_argument("--graph-heads", type=int, default=4)
+    p.add_argument("--graph-layers", type=int, default=2)
+    p.add_argument("--lstm-hidden", type=int, default=512)
+    p.add_argument("--lstm-layers", type=int, default=2)
+    p.add_argument("--head-hidden", type=int, default=512)
+    p.add_argument("--val-fraction", type=float, default=0.15)
+    p.add_argument("--vision-weights", default=None, help="ResNet18 ImageNet state-dict file")
+    p.add_argument("--cache-dir", default=None, help="vision feature cache (vision=cached)")
+    p.add_argument("--device", default="cpu")
+    p.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
+    p.add_argument("--no-progress", action="store_true")
+    a = p.parse_args(argv)
+    if a.threads:
+        torch.set_num_threads(a.threads)  # fewer than the cores when sharing them
+    if a.epochs < 1 or a.patience < 1 or a.batch_size < 1:
+        p.error("--epochs, --patience and --batch-size must be ≥ 1")
+    if not 0 < a.val_fraction < 1:
+        p.error("--val-fraction must be in (0, 1)")
+    m = pretrain(a.demos, a.out, a.vision, a.epochs, a.patience, a.batch_size, a.lr, a.seed,
+                 a.resume, a.graph_hidden, a.graph_heads, a.graph_layers, a.lstm_hidden,
+                 a.lstm_layers, a.head_hidden, a.val_fraction, a.vision_weights, a.cache_dir,
+                 a.device, not a.no_progress)
+    print(f"{a.out}: best val top-1 accuracy {m['best_val_accuracy']:.3f} at epoch "
+          f"{m['best_epoch']} of {len(m['history'])} ({m['stopped']}; majority-class baseline "
+          f"{m['majority_val_accuracy']:.3f}; {m['val_steps']} val steps in "
+          f"{len(m['split']['val'])} trajectories) → {m['encoder']}")
+    return m
+
+
+if __name__ == "__main__":
+    main()
