@@ -31,14 +31,7 @@ TOL = 1e-5
 ESSGG_KWARGS = dict(scenes=["FloorPlan4"], observe_rgb=False, max_steps=6)
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    """Small models on a shared 2-core machine: one intra-op thread is several times faster
-    than two competing with other processes."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
 def tiny(sequence_model: str, essgg: bool = True, width: int = 16) -> dict:

@@ -22,14 +22,7 @@ from sb3_essgg.policies import (
 TOL = 1e-5
 
 
-@pytest.fixture(autouse=True, scope="module")
-def one_thread():
-    """Small models on a shared 2-core machine: one intra-op thread is several times faster
-    than two competing with other processes."""
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)
-    yield
-    torch.set_num_threads(threads)
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
 BOX = spaces.Dict({"x": spaces.Box(-1, 1, (5,), np.float32)})
 ACTIONS = spaces.MultiDiscrete([5, 3])
 

@@ -30,6 +30,19 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
     }
     policy: SequenceActorCriticPolicy
 
+    def _make_buffer(self) -> Any:
+        """The algorithm's rollout storage (set as ``self.rollout_buffer``)."""
+        raise NotImplementedError
+
+    def _setup_model(self) -> None:
+        self._setup_lr_schedule()
+        self.set_random_seed(self.seed)
+        self.policy = self.policy_class(self.observation_space, self.action_space,
+                                        self.lr_schedule, **self.policy_kwargs)
+        self.policy = self.policy.to(self.device)
+        self.rollout_buffer = self._make_buffer()
+        self._init_sequence_state()
+
     def _init_sequence_state(self) -> None:
         if not isinstance(self.policy, SequenceActorCriticPolicy):
             raise ValueError(f"{type(self).__name__} needs a SequenceActorCriticPolicy, got "

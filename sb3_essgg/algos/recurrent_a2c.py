@@ -68,16 +68,10 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
-    def _setup_model(self) -> None:
-        self._setup_lr_schedule()
-        self.set_random_seed(self.seed)
-        self.policy = self.policy_class(self.observation_space, self.action_space,
-                                        self.lr_schedule, **self.policy_kwargs)
-        self.policy = self.policy.to(self.device)
-        self.rollout_buffer = SequenceRolloutBuffer(
+    def _make_buffer(self) -> SequenceRolloutBuffer:
+        return SequenceRolloutBuffer(
             self.n_steps, self.observation_space, self.action_space, device=self.device,
             gamma=self.gamma, gae_lambda=self.gae_lambda, n_envs=self.n_envs)
-        self._init_sequence_state()
 
     def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
                          rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:

@@ -71,15 +71,9 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
         if _init_setup_model:
             self._setup_model()
 
-    def _setup_model(self) -> None:
-        self._setup_lr_schedule()
-        self.set_random_seed(self.seed)
-        self.policy = self.policy_class(self.observation_space, self.action_space,
-                                        self.lr_schedule, **self.policy_kwargs)
-        self.policy = self.policy.to(self.device)
-        self.rollout_buffer = EpisodeBuffer(self.observation_space, self.action_space,
-                                            self.device, self.gamma, self.n_envs)
-        self._init_sequence_state()
+    def _make_buffer(self) -> EpisodeBuffer:
+        return EpisodeBuffer(self.observation_space, self.action_space, self.device,
+                             self.gamma, self.n_envs)
 
     def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
                          rollout_buffer: EpisodeBuffer, n_rollout_steps: int) -> bool:
