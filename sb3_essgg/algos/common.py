@@ -9,7 +9,7 @@ import numpy as np
 import torch
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
-from stable_baselines3.common.utils import safe_mean
+from stable_baselines3.common.utils import obs_as_tensor, safe_mean
 
 from sb3_essgg.policies import SequenceActorCriticPolicy
 from sb3_essgg.policies.sequence import SeqState
@@ -42,6 +42,15 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
         self.policy = self.policy.to(self.device)
         self.rollout_buffer = self._make_buffer()
         self._init_sequence_state()
+
+    def _act(self, state: Any) -> tuple[torch.Tensor, ...]:
+        """Policy on the last observations, no grad: ``(actions, values, log_probs, entropy,
+        state)`` as :meth:`SequenceActorCriticPolicy.act` returns them."""
+        with torch.no_grad():
+            obs_tensor = obs_as_tensor(self._last_obs, self.device)
+            starts = torch.as_tensor(self._last_episode_starts, dtype=torch.float32,
+                                     device=self.device)
+            return self.policy.act(obs_tensor, state, starts)
 
     def _init_sequence_state(self) -> None:
         if not isinstance(self.policy, SequenceActorCriticPolicy):

@@ -86,12 +86,7 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         n_steps = 0
         dones = self._last_episode_starts
         while n_steps < n_rollout_steps:
-            with torch.no_grad():
-                obs_tensor = obs_as_tensor(self._last_obs, self.device)
-                starts = torch.as_tensor(self._last_episode_starts, dtype=torch.float32,
-                                         device=self.device)
-                actions, values, log_probs, entropy, state = self.policy.act(
-                    obs_tensor, state, starts)
+            actions, values, log_probs, entropy, state = self._act(state)
             actions_np = actions.cpu().numpy()
             new_obs, rewards, dones, infos = env.step(actions_np)
             self.num_timesteps += env.num_envs

@@ -20,7 +20,6 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
-from stable_baselines3.common.utils import obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_essgg.algos.buffers import EpisodeBatch, EpisodeBuffer
@@ -80,20 +79,13 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
         """Step until ``n_episodes`` episodes are complete (``n_rollout_steps`` is ignored)."""
         assert self._last_obs is not None, "no previous observation"
         if rollout_buffer.n_envs != env.num_envs:  # env replaced after loading
-            rollout_buffer = self.rollout_buffer = EpisodeBuffer(
-                self.observation_space, self.action_space, self.device, self.gamma,
-                env.num_envs)
+            rollout_buffer = self.rollout_buffer = self._make_buffer()
         self.policy.set_training_mode(False)
         rollout_buffer.reset()
         callback.on_rollout_start()
         state = self._last_seq_state
         while len(rollout_buffer.complete) < self.n_episodes:
-            with torch.no_grad():
-                obs_tensor = obs_as_tensor(self._last_obs, self.device)
-                starts = torch.as_tensor(self._last_episode_starts, dtype=torch.float32,
-                                         device=self.device)
-                actions, _, log_probs, entropy, state = self.policy.act(obs_tensor, state,
-                                                                        starts)
+            actions, _, log_probs, entropy, state = self._act(state)
             actions_np = actions.cpu().numpy()
             new_obs, rewards, dones, infos = env.step(actions_np)
             self.num_timesteps += env.num_envs
