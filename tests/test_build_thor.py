@@ -10,6 +10,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from shared_data import RAW, needs_raw
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
 from sb3_essgg.scenes import load_scene
@@ -24,8 +25,6 @@ from sb3_essgg.scenes.relations import recorded_visibility_params
 from sb3_essgg.scenes.scene import read_scene_file
 from sb3_essgg.scenes.thor_standin import RecordedController, StandinInterrupt
 
-RAW = Path(__file__).resolve().parents[2] / "shared" / "data" / "ai2thor-kitchens"
-needs_raw = pytest.mark.skipif(not RAW.is_dir(), reason=f"raw recordings not at {RAW}")
 PACKAGE = Path(sb3_essgg.__file__).parent
 
 

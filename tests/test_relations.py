@@ -7,10 +7,10 @@ import math
 import re
 import warnings
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
+from shared_data import RAW, needs_raw
 
 from sb3_essgg.scenes.relations import (
     DEFAULT_RULES,
@@ -27,9 +27,6 @@ from sb3_essgg.scenes.relations import (
     soft_visibility_distance,
     union_relations,
 )
-
-RAW = Path(__file__).resolve().parents[2] / "shared" / "data" / "ai2thor-kitchens"
-needs_raw = pytest.mark.skipif(not RAW.is_dir(), reason=f"raw recordings not at {RAW}")
 
 
 def obj(oid: str, kind: str, center=(0.0, 0.0, 0.0), size=(0.1, 0.1, 0.1), parent=None,

@@ -5,10 +5,10 @@ from __future__ import annotations
 import gzip
 import json
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
+from shared_data import RAW, needs_raw
 
 from sb3_essgg.scenes import (
     OBJECT_TYPES,
@@ -22,9 +22,6 @@ from sb3_essgg.scenes import (
 from sb3_essgg.scenes.catalog import DATA_DIR
 from sb3_essgg.scenes.convert import convert_file, parse_viewpoint_key
 from sb3_essgg.scenes.scene import read_scene_file, save_scene
-
-RAW = Path(__file__).resolve().parents[2] / "shared" / "data" / "ai2thor-kitchens"
-needs_raw = pytest.mark.skipif(not RAW.is_dir(), reason=f"raw recording not at {RAW}")
 
 
 def test_thirteen_kitchens_and_splits():
