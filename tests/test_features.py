@@ -30,19 +30,84 @@ def _graph_batch(obs_list: list[dict], prefix: str) -> list[torch.Tensor]:
             for k in GRAPH_KEYS]
 
 
-def test_fast_hgt_equals_pyg_hgt():
+def _hgt_pair(meta: tuple, channels: int = 32) -> tuple[HGTConv, FastHGTConv]:
     torch.manual_seed(0)
-    meta = (["o"], [("o", f"r{i}", "o") for i in range(5)])
-    ref, fast = HGTConv(32, 32, meta, heads=4), FastHGTConv(32, 32, meta, heads=4)
+    ref, fast = HGTConv(channels, channels, meta, heads=4), FastHGTConv(channels, channels,
+                                                                         meta, heads=4)
     for p in ref.parameters():
         torch.nn.init.normal_(p)
     fast.load_state_dict(ref.state_dict())
-    x = torch.randn(30, 32)
+    return ref, fast
+
+
+def _grads(module: torch.nn.Module) -> dict[str, torch.Tensor]:
+    return {n: p.grad.clone() for n, p in module.named_parameters() if p.grad is not None}
+
+
+def test_fast_hgt_equals_pyg_hgt_outputs_and_gradients():
+    meta = (["o"], [("o", f"r{i}", "o") for i in range(5)])
+    ref, fast = _hgt_pair(meta)
+    x = torch.randn(30, 32, requires_grad=True)
     edges = {("o", f"r{i}", "o"): torch.randint(0, 30, (2, 25)) for i in (0, 3, 4)}
-    out = fast({"o": x}, edges)["o"]
-    torch.testing.assert_close(out, ref({"o": x}, edges)["o"], atol=1e-5, rtol=1e-5)
+    outs, grads = [], []
+    for conv in (ref, fast):
+        out = conv({"o": x}, edges)["o"]
+        (out * torch.linspace(-1, 1, out.numel()).view_as(out)).sum().backward()
+        outs.append(out.detach())
+        grads.append({**_grads(conv), "x": x.grad.clone()})
+        x.grad = None
+    torch.testing.assert_close(outs[1], outs[0], atol=1e-5, rtol=1e-5)
+    assert grads[0].keys() == grads[1].keys() and len(grads[0]) > 5
+    for name in grads[0]:
+        torch.testing.assert_close(grads[1][name], grads[0][name], atol=1e-4, rtol=1e-4,
+                                   msg=name)
+    # The grouped fast path (one node type, edges grouped by type) is the same layer.
+    ei = torch.cat(list(edges.values()), 1)
+    grouped = fast.forward_grouped(x, ei, [0, 3, 4], [25, 25, 25])
+    torch.testing.assert_close(grouped, outs[1], atol=1e-6, rtol=1e-6)
     other = {k: v.flip(0) for k, v in edges.items()}
-    assert (fast({"o": x}, other)["o"] - out).abs().max() > 1e-3  # edges matter
+    assert (fast({"o": x}, other)["o"] - outs[1]).abs().max() > 1e-3  # edges matter
+
+
+def test_fast_hgt_equals_pyg_hgt_with_two_node_types():
+    meta = (["a", "b"], [("a", "to", "b"), ("b", "to", "a"), ("b", "self", "b")])
+    ref, fast = _hgt_pair(meta)
+    x = {"a": torch.randn(7, 32), "b": torch.randn(11, 32)}
+    edges = {("a", "to", "b"): torch.stack([torch.randint(0, 7, (9,)),
+                                            torch.randint(0, 11, (9,))]),
+             ("b", "to", "a"): torch.stack([torch.randint(0, 11, (6,)),
+                                            torch.randint(0, 7, (6,))]),
+             ("b", "self", "b"): torch.randint(0, 11, (2, 8))}
+    want, got = ref(x, edges), fast(x, edges)
+    assert want.keys() == got.keys() == {"a", "b"}
+    for t in want:
+        torch.testing.assert_close(got[t], want[t], atol=1e-5, rtol=1e-5)
+
+
+def test_fast_hgt_acting_cache_follows_weight_updates():
+    meta = (["o"], [("o", f"r{i}", "o") for i in range(4)])
+    _, fast = _hgt_pair(meta)
+    x, ei = torch.randn(12, 32), torch.randint(0, 12, (2, 20))
+    args = (x, ei, [1, 2], [12, 8])
+    with torch.no_grad():
+        before = fast.forward_grouped(*args)
+    torch.testing.assert_close(before, fast.forward_grouped(*args).detach())  # grad path
+    opt = torch.optim.SGD(fast.parameters(), lr=0.5)
+    fast.forward_grouped(*args).square().sum().backward()
+    opt.step()  # in-place update: the no-grad cache of relation matrices must be re-made
+    with torch.no_grad():
+        after = fast.forward_grouped(*args)
+    torch.testing.assert_close(after, fast.forward_grouped(*args).detach())
+    assert (after - before).abs().max() > 1e-3
+
+
+def test_edge_vectors_equal_projection_of_the_concatenation():
+    torch.manual_seed(0)
+    enc = GraphEncoder(hidden=16, heads=2)
+    x, rel = torch.randn(9, 16), torch.randint(0, enc.n_relations, (14,))
+    edges = torch.randint(0, 9, (2, 14))
+    want = enc.edge_proj(torch.cat([enc.relation_embedding(rel), x[edges[0]], x[edges[1]]], -1))
+    torch.testing.assert_close(enc._edge_vectors(x, edges, rel), want, atol=1e-6, rtol=1e-5)
 
 
 def test_batched_equals_per_sample_and_padding_is_ignored():

@@ -90,17 +90,34 @@ class GraphEncoder(nn.Module):
         x = self.type_embedding(types) + self.feature_proj(feats)
         rel = edge_types.reshape(-1)[edge_sel].long()
         if x.shape[0] > 0:
-            # Only relation types present in the batch: HGTConv copies every source node once
-            # per edge type it is given, so absent types would cost time for nothing.
-            edge_dict = {}
-            for i in torch.unique(rel).tolist():
-                ei = edges[:, rel == i]
-                edge_dict[self.edge_types[i]] = ei
-                edge_dict[self.edge_types[self.n_relations + i]] = ei.flip(0)
+            # Edges grouped by relation (stable sort), then the reverses in the same order;
+            # only relation types present in the batch are passed to the convolutions.
+            order = torch.argsort(rel, stable=True)
+            fwd = edges[:, order]
+            grouped = torch.cat([fwd, fwd.flip(0)], 1)
+            counts = torch.bincount(rel, minlength=self.n_relations).tolist()
+            present = [i for i, c in enumerate(counts) if c]
+            n_present = [counts[i] for i in present]
+            type_ids = present + [self.n_relations + i for i in present]
             for conv in self.convs:
-                x = conv({NODE: x}, edge_dict)[NODE]
+                x = conv.forward_grouped(x, grouped, type_ids, n_present * 2, NODE)
         node_summary = self.node_pool(x, node_batch, dim_size=b)
-        edge_vec = self.edge_proj(torch.cat(
-            [self.relation_embedding(rel), x[edges[0]], x[edges[1]]], dim=-1))
+        edge_vec = self._edge_vectors(x, edges, rel)
         edge_summary = self.edge_pool(edge_vec, edge_batch, dim_size=b)
         return torch.cat([node_summary, edge_summary], dim=-1)
+
+    def _edge_vectors(self, x: torch.Tensor, edges: torch.Tensor, rel: torch.Tensor
+                      ) -> torch.Tensor:
+        """``edge_proj([relation_embedding ‖ x_src ‖ x_dst])`` for every edge → (L, hidden).
+
+        The linear layer is split by input block, so its node parts run once per node and its
+        relation part once per relation type, then three rows are gathered per edge: the same
+        result as projecting the (L, 3·hidden) concatenation, at a fraction of the cost."""
+        lin, h = self.edge_proj[0], self.hidden
+        w_rel, w_src, w_dst = lin.weight.split(h, dim=1)
+        per_node = (x @ torch.cat([w_src, w_dst], 0).t()).view(-1, 2, h)
+        src_part, dst_part = per_node.unbind(1)
+        rel_part = nn.functional.linear(self.relation_embedding.weight, w_rel, lin.bias)
+        out = (rel_part.index_select(0, rel) + src_part.index_select(0, edges[0])
+               + dst_part.index_select(0, edges[1]))
+        return self.edge_proj[1:](out)

@@ -3,17 +3,28 @@
 Without pyg-lib, ``HGTConv`` copies *every* source node once per edge type and applies the
 per-(head, edge type) key/value matrices through ``HeteroLinear.forward_naive``, a Python loop
 whose backward copies one large tensor per (head, edge type) pair: seconds per batch with
-46 edge types × 4 heads on CPU. :class:`FastHGTConv` keeps HGTConv's parameters, state dict,
-attention (``message``) and output transform, and only changes *where* the relation transform
-is applied: per edge (``k_j W_k[r]``, ``v_j W_v[r]``) instead of per node × edge type, which is
-the same arithmetic on far fewer rows. A test checks equality with ``HGTConv`` to 1e-5.
+46 edge types × 4 heads on CPU. :class:`FastHGTConv` keeps HGTConv's parameters, state dict and
+arithmetic, and only changes *where* and *how often* things are computed:
+
+* the relation transform is applied per edge (``k_j W_k[r]``, ``v_j W_v[r]``) instead of per
+  node × edge type — the same arithmetic on far fewer rows;
+* all edges are gathered once (one ``index_select`` for keys and values together) and grouped
+  by edge type, so each type costs one small batched matmul on a contiguous slice; the backward
+  is one ``index_add`` instead of one full-size gradient tensor per edge type;
+* the attention softmax and the sum aggregation use PyG's ``softmax`` and ``scatter`` directly
+  (what ``HGTConv.message`` and its ``aggr="add"`` do), without the ``propagate`` machinery.
+
+A test checks equality with ``HGTConv`` (outputs and gradients) to 1e-5.
 """
 
 from __future__ import annotations
 
+import math
+
 import torch
 from torch import Tensor
 from torch_geometric.nn import HGTConv
+from torch_geometric.utils import scatter, softmax
 
 
 class FastHGTConv(HGTConv):
@@ -21,46 +32,95 @@ class FastHGTConv(HGTConv):
 
     ``forward(x_dict, edge_index_dict)``: node features per type (N_t, C) and edge indices
     per edge type (2, L_t) → output features per destination node type (N_t, out_channels).
+    :meth:`forward_grouped` is the same layer for graphs with a single node type whose edges
+    are already grouped by edge type (no dictionaries, fewer small ops).
     """
 
     def forward(self, x_dict: dict[str, Tensor], edge_index_dict: dict[tuple, Tensor]
                 ) -> dict[str, Tensor]:
-        h, d = self.heads, self.out_channels // self.heads
-        n_types = len(self.edge_types)
         kqv = self.kqv_lin(x_dict)
-        k_dict, q_dict, v_dict = {}, {}, {}
-        for key, val in kqv.items():
-            k, q, v = torch.tensor_split(val, 3, dim=1)
-            k_dict[key], q_dict[key], v_dict[key] = (t.view(-1, h, d) for t in (k, q, v))
-        q, dst_offset = self._cat(q_dict)
-        heads = torch.arange(h, device=q.device)
-        ks, vs, p_rel, dsts = [], [], [], []
+        offset, start = {}, 0
+        for node_type, x in x_dict.items():
+            offset[node_type], start = start, start + x.size(0)
+        n_total = start
+        kqv_all = torch.cat([kqv[t] for t in x_dict], 0)
+        srcs, dsts, type_ids, counts = [], [], [], []
         for edge_type, ei in edge_index_dict.items():
             src, _, dst = edge_type
-            # HeteroLinear type index of (head, edge type) is head * n_types + type offset.
-            idx = heads * n_types + self.edge_types_map[edge_type]
-            ks.append(torch.einsum("ehd,hdf->ehf", k_dict[src][ei[0]], self.k_rel.weight[idx]))
-            vs.append(torch.einsum("ehd,hdf->ehf", v_dict[src][ei[0]], self.v_rel.weight[idx]))
-            p_rel.append(self.p_rel["__".join(edge_type)].expand(ei.size(1), -1))
-            dsts.append(ei[1] + dst_offset[dst])
-        if not ks:  # no edges at all: every node aggregates nothing, as in HGTConv
-            ks, vs = [q.new_zeros(0, h, d)], [q.new_zeros(0, h, d)]
-            p_rel, dsts = [q.new_zeros(0, h)], [torch.zeros(0, dtype=torch.long,
-                                                            device=q.device)]
-        k_e, v_e = torch.cat(ks, 0), torch.cat(vs, 0)
-        # Each edge gets its own "source row", so message() sees k_j = k_e, v_j = v_e.
-        edge_index = torch.stack([torch.arange(k_e.size(0), device=q.device), torch.cat(dsts)])
-        out = self.propagate(edge_index, k=k_e, q=q, v=v_e, edge_attr=torch.cat(p_rel, 0),
-                             size=(k_e.size(0), q.size(0)))
+            srcs.append(ei[0] + offset[src])
+            dsts.append(ei[1] + offset[dst])
+            type_ids.append(self.edge_types_map[edge_type])
+            counts.append(ei.size(1))
+        long = dict(dtype=torch.long, device=kqv_all.device)
+        src = torch.cat(srcs) if srcs else torch.zeros(0, **long)
+        dst = torch.cat(dsts) if dsts else torch.zeros(0, **long)
+        agg = self._attend(kqv_all, src, dst, type_ids, counts, n_total)
         out_dict = {}
-        for node_type, start in dst_offset.items():
+        for node_type, x in x_dict.items():
             if node_type in self.dst_node_types:
-                out_dict[node_type] = out[start:start + q_dict[node_type].size(0)]
+                out_dict[node_type] = agg[offset[node_type]:offset[node_type] + x.size(0)]
         a_dict = self.out_lin({k: torch.nn.functional.gelu(v) for k, v in out_dict.items()})
-        for node_type in out_dict:
-            o = a_dict[node_type]
-            if o.size(-1) == x_dict[node_type].size(-1):
-                alpha = self.skip[node_type].sigmoid()
-                o = alpha * o + (1 - alpha) * x_dict[node_type]
-            out_dict[node_type] = o
-        return out_dict
+        return {t: self._skip(t, a_dict[t], x_dict[t]) for t in out_dict}
+
+    def forward_grouped(self, x: Tensor, edge_index: Tensor, type_ids: list[int],
+                        counts: list[int], node_type: str | None = None) -> Tensor:
+        """One node type; ``edge_index`` (2, L) holds the edges of edge type ``type_ids[0]``
+        first (``counts[0]`` of them), then those of ``type_ids[1]``, …; ``type_ids`` index
+        ``self.edge_types``. x (N, C) → (N, out_channels)."""
+        node_type = node_type or self.node_types[0]
+        kqv = self.kqv_lin({node_type: x})[node_type]
+        agg = self._attend(kqv, edge_index[0], edge_index[1], type_ids, counts, x.size(0))
+        a = self.out_lin({node_type: torch.nn.functional.gelu(agg)})[node_type]
+        return self._skip(node_type, a, x)
+
+    def _skip(self, node_type: str, out: Tensor, x: Tensor) -> Tensor:
+        if out.size(-1) == x.size(-1):
+            alpha = self.skip[node_type].sigmoid()
+            out = alpha * out + (1 - alpha) * x
+        return out
+
+    def _attend(self, kqv: Tensor, src: Tensor, dst: Tensor, type_ids: list[int],
+                counts: list[int], n_nodes: int) -> Tensor:
+        """HGT attention + sum aggregation. kqv (N, 3F) as ``kqv_lin`` gives it (k | q | v);
+        src/dst (L,) global node indices grouped by edge type → (N, F)."""
+        h, d = self.heads, self.out_channels // self.heads
+        if src.numel() == 0:  # no edges: every node aggregates nothing, as in HGTConv
+            return kqv.new_zeros(n_nodes, self.out_channels)
+        # unbind (not slicing) so that the backward is one stack, not one zero-filled
+        # full-size gradient per slice.
+        k, q, v = kqv.view(-1, 3, h, d).unbind(1)
+        kv = torch.stack([k, v], 1).view(-1, 2 * h, d).index_select(0, src)  # (L, 2H, D)
+        parts = [torch.bmm(chunk.transpose(0, 1), w_t) for chunk, w_t in
+                 zip(kv.split(counts), self._relation_weights(type_ids), strict=True)]
+        k_rel, v_rel = torch.cat(parts, 1).view(2, h, -1, d).unbind(0)  # (H, L, D) each
+        p = torch.cat([self.p_rel["__".join(self.edge_types[t])] for t in type_ids], 0)
+        p = p.repeat_interleave(torch.as_tensor(counts, device=kqv.device), dim=0)
+        alpha = (q.index_select(0, dst) * k_rel.transpose(0, 1)).sum(-1) * p / math.sqrt(d)
+        alpha = softmax(alpha, dst, num_nodes=n_nodes)  # (L, H)
+        msg = v_rel.transpose(0, 1) * alpha.unsqueeze(-1)
+        out = scatter(msg, dst, dim=0, dim_size=n_nodes, reduce="sum")
+        return out.reshape(n_nodes, self.out_channels)
+
+    def _relation_weights(self, type_ids: list[int]) -> list[Tensor] | tuple[Tensor, ...]:
+        """Per listed edge type, its key and value matrices of every head: (2H, D, D) each.
+
+        HeteroLinear's type index of (head, edge type) is ``head * n_types + type``, so its
+        weight viewed as (H, n_types, D, D) holds each edge type's per-head matrices. With
+        gradients, only the listed types are gathered (the backward is one ``index_add``).
+        Without (acting), the stacked matrices are kept between calls and re-made only when
+        a weight changes (tensor version counters), so no per-call copies are made.
+        """
+        h, d, n = self.heads, self.out_channels // self.heads, len(self.edge_types)
+        wk, wv = self.k_rel.weight, self.v_rel.weight
+        if torch.is_grad_enabled() and (wk.requires_grad or wv.requires_grad):
+            types = torch.as_tensor(type_ids, device=wk.device)
+            w = torch.cat([wk.view(h, n, d, d).index_select(1, types),
+                           wv.view(h, n, d, d).index_select(1, types)], 0)
+            return w.unbind(1)
+        key = (wk.data_ptr(), wk._version, wv.data_ptr(), wv._version)
+        if getattr(self, "_stacked_key", None) != key:
+            with torch.no_grad():  # (n_types, 2H, D, D): each type's block contiguous
+                self._stacked = torch.cat([wk.view(h, n, d, d), wv.view(h, n, d, d)],
+                                          0).transpose(0, 1).contiguous()
+            self._stacked_key = key
+        return [self._stacked[t] for t in type_ids]
