@@ -14,8 +14,11 @@ its own): one warm-up iteration (rollout + update), then ``--iterations`` timed 
 Per agent: ``steps_per_s`` (env steps / wall time of rollouts + updates), ``rollout_s`` and
 ``update_s`` per iteration, ``limit_steps_per_s`` = batch steps ÷ the time of a pure forward +
 backward of the same model on the last update's batch (no env, no acting, no optimiser step),
-``ratio_to_limit`` (target ≥ 0.85), ``thesis_protocol_min`` = 266k steps (1000 macro-episodes ×
-10 kitchens) ÷ ``steps_per_s`` (target ≤ 30 with cached vision) and ``peak_rss_mb``.
+``ratio_to_limit`` (target ≥ 0.85), ``ms_per_step`` (extractor forward while acting, rollout,
+update, limit) with ``ratio_bound_acting_forward`` = limit ÷ (limit + acting forward): the best
+ratio a design that encodes each step once to act and again to learn can reach;
+``thesis_protocol_min`` = 266k steps (1000 macro-episodes × 10 kitchens) ÷ ``steps_per_s``
+(target ≤ 30 with cached vision) and ``peak_rss_mb``.
 """
 
 from __future__ import annotations
@@ -118,11 +121,25 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
     _, callback = model._setup_learn(10**9, None, reset_num_timesteps=True)
     callback.on_training_start(locals(), globals())
     rollout, update, steps, batch = [], [], 0, []
+    extractor = model.policy.features_extractor
+    acting = {"on": False, "s": 0.0}
+    forward = extractor.forward
+
+    def timed_forward(*args: Any, **kwargs: Any) -> Any:  # extractor time while acting
+        t = time.perf_counter()
+        out = forward(*args, **kwargs)
+        if acting["on"]:
+            acting["s"] += time.perf_counter() - t
+        return out
+
+    extractor.forward = timed_forward
     for i in range(warmup + iterations):
         before = model.num_timesteps
+        acting.update(on=i >= warmup)
         t0 = time.perf_counter()
         model.collect_rollouts(model.env, callback, model.rollout_buffer, model.n_steps)
         t1 = time.perf_counter()
+        acting.update(on=False)
         model.train()
         t2 = time.perf_counter()
         if i >= warmup:
@@ -130,6 +147,7 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
             update.append(t2 - t1)
             steps += model.num_timesteps - before
             batch.append(_batch_steps(model))
+    del extractor.forward
     model.policy.set_training_mode(True)
     fb = []
     for _ in range(repeats):
@@ -140,9 +158,18 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
     wall = sum(rollout) + sum(update)
     sps = steps / wall
     limit = _batch_steps(model) / float(np.median(fb))
+    act_ms = 1e3 * acting["s"] / steps
     return {
         "steps_per_s": round(sps, 2), "limit_steps_per_s": round(limit, 2),
         "ratio_to_limit": round(sps / limit, 3),
+        # per env step: the extractor's forward while acting, the whole rollout, the update,
+        # and the limit's forward + backward; the last ratio is the best any implementation
+        # that recomputes the features in the update could reach (acting forward only)
+        "ms_per_step": {"acting_extractor": round(act_ms, 2),
+                        "rollout": round(1e3 * sum(rollout) / steps, 2),
+                        "update": round(1e3 * sum(update) / steps, 2),
+                        "limit_fwd_bwd": round(1e3 / limit, 2)},
+        "ratio_bound_acting_forward": round((1e3 / limit) / (1e3 / limit + act_ms), 3),
         "rollout_s_per_iter": round(float(np.mean(rollout)), 3),
         "update_s_per_iter": round(float(np.mean(update)), 3),
         "fwd_bwd_s": round(float(np.median(fb)), 3), "batch_steps": batch,
@@ -208,7 +235,8 @@ def main() -> None:
         r = results["agents"][agent]
         line = (f"error {r['error']}" if "error" in r else
                 f"{r['steps_per_s']:>7.1f} steps/s  limit {r['limit_steps_per_s']:>7.1f}  "
-                f"ratio {r['ratio_to_limit']:.2f}  thesis {r['thesis_protocol_min']:>6.1f} min  "
+                f"ratio {r['ratio_to_limit']:.2f} (bound {r['ratio_bound_acting_forward']:.2f})  "
+                f"thesis {r['thesis_protocol_min']:>6.1f} min  "
                 f"{r['peak_rss_mb']} MB")
         print(f"{agent:<22} {line}", file=sys.stderr)
     text = json.dumps(results, indent=2)

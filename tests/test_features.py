@@ -119,6 +119,10 @@ def test_batched_equals_per_sample_and_padding_is_ignored():
             batched = enc(*_graph_batch(obs, g))
             single = torch.cat([enc(*_graph_batch([o], g)) for o in obs])
             torch.testing.assert_close(batched, single, atol=1e-5, rtol=1e-5)
+            enc.graphs_per_pass = 3  # slices of 3 graphs: the same vectors
+            torch.testing.assert_close(enc(*_graph_batch(obs, g)), batched, atol=1e-6,
+                                       rtol=1e-6)
+            enc.graphs_per_pass = 100
             noisy = []
             for o in obs:  # garbage in every padded slot must not change anything
                 o = {k: v.copy() for k, v in o.items()}

@@ -142,6 +142,8 @@ def test_thesis_architecture() -> None:
                                       features_extractor_class=CombinedExtractor,
                                       features_extractor_kwargs={})
         assert isinstance(p.optimizer, torch.optim.Adam)
+        group = p.optimizer.param_groups[0]
+        assert group["eps"] == 1e-5 and group["fused"] is True and group["lr"] == 1e-4
         if model == "lstm":
             lstm = p.sequence_core.lstm
             assert (lstm.hidden_size, lstm.num_layers) == (512, 2)
@@ -182,3 +184,27 @@ def test_predict_like_recurrent_ppo_on_essgg(sequence_model: str) -> None:
                                                                              strict=True))
     records = run_episodes(env, policy, 2, seed=0, deterministic=True)  # evaluation loop
     assert len(records) == 2 and all(1 <= r["steps"] <= 4 for r in records)
+
+
+def test_fused_adam_default_matches_the_plain_adam_update() -> None:
+    fused = tiny_policy("lstm")
+    plain = SequenceActorCriticPolicy(
+        BOX, ACTIONS, lambda _: 1e-3, sequence_model="lstm", hidden_dim=16, n_layers=2,
+        trunk_arch=[16, 16], net_arch=dict(pi=[16], vf=[16]),
+        features_extractor_class=CombinedExtractor, features_extractor_kwargs={},
+        optimizer_kwargs={"eps": 1e-5})
+    plain.load_state_dict(fused.state_dict())
+    assert plain.optimizer.param_groups[0]["fused"] is not True
+    obs = {"x": torch.linspace(-1, 1, 15).view(3, 5)}
+    for policy in (fused, plain):
+        for _ in range(3):
+            values, log_prob, _ = policy.evaluate_actions(
+                obs, torch.tensor([[1, 2], [0, 0], [4, 1]]), policy.initial_state(3),
+                torch.ones(1, 3))
+            policy.optimizer.zero_grad()
+            (values.square().mean() - log_prob.mean()).backward()
+            policy.optimizer.step()
+    for (name, a), b in zip(fused.state_dict().items(), plain.state_dict().values(),
+                            strict=True):
+        torch.testing.assert_close(a, b, atol=1e-6, rtol=1e-5, msg=name)
+    assert not torch.equal(fused.action_net.weight, tiny_policy("lstm").action_net.weight)

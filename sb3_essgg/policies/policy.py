@@ -78,7 +78,9 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
             Linear (SB3's convention; a list means the same for both).
         ortho_init: SB3's orthogonal init; off by default because it would also re-initialise
             a pretrained ResNet inside the features extractor.
-        Other arguments as in SB3's ``ActorCriticPolicy`` (``optimizer_class`` Adam by default).
+        optimizer_class, optimizer_kwargs: Adam with SB3's eps 1e-5 and ``fused=True`` by
+            default (same update, one kernel for all parameters).
+        Other arguments as in SB3's ``ActorCriticPolicy``.
 
     Observations inside one call are ``T × B`` steps flattened time-major (step-major); the
     state and ``episode_starts`` give the layout (see :mod:`sb3_essgg.policies.sequence`).
@@ -106,6 +108,10 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
         self.core_kwargs = dict(hidden_dim=hidden_dim, n_layers=n_layers, n_heads=n_heads,
                                 ff_dim=ff_dim, dropout=dropout, context_window=context_window)
         self.trunk_arch = list(trunk_arch)
+        if optimizer_kwargs is None and optimizer_class is torch.optim.Adam:
+            # SB3's Adam default (eps 1e-5) with the fused kernel: one pass over all 15 M
+            # thesis parameters instead of a Python loop (22 vs 62 ms per update on a CPU).
+            optimizer_kwargs = {"eps": 1e-5, "fused": True}
         super().__init__(observation_space, action_space, lr_schedule,
                          net_arch=net_arch if net_arch is not None else dict(pi=[512], vf=[512]),
                          activation_fn=activation_fn, ortho_init=ortho_init,
