@@ -84,17 +84,18 @@ def test_fast_hgt_equals_pyg_hgt_with_two_node_types():
         torch.testing.assert_close(got[t], want[t], atol=1e-5, rtol=1e-5)
 
 
-def test_fast_hgt_acting_cache_follows_weight_updates():
+def test_fast_hgt_acting_path_equals_training_path_across_fused_adam_updates():
     meta = (["o"], [("o", f"r{i}", "o") for i in range(4)])
     _, fast = _hgt_pair(meta)
     x, ei = torch.randn(12, 32), torch.randint(0, 12, (2, 20))
     args = (x, ei, [1, 2], [12, 8])
     with torch.no_grad():
         before = fast.forward_grouped(*args)
-    torch.testing.assert_close(before, fast.forward_grouped(*args).detach())  # grad path
-    opt = torch.optim.SGD(fast.parameters(), lr=0.5)
+    torch.testing.assert_close(before, fast.forward_grouped(*args).detach())
+    # Fused Adam updates in place without bumping tensor versions: nothing may be cached.
+    opt = torch.optim.Adam(fast.parameters(), lr=0.1, fused=True)
     fast.forward_grouped(*args).square().sum().backward()
-    opt.step()  # in-place update: the no-grad cache of relation matrices must be re-made
+    opt.step()
     with torch.no_grad():
         after = fast.forward_grouped(*args)
     torch.testing.assert_close(after, fast.forward_grouped(*args).detach())

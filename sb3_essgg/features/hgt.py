@@ -90,9 +90,7 @@ class FastHGTConv(HGTConv):
         # full-size gradient per slice.
         k, q, v = kqv.view(-1, 3, h, d).unbind(1)
         kv = torch.stack([k, v], 1).view(-1, 2 * h, d).index_select(0, src)  # (L, 2H, D)
-        parts = [torch.bmm(chunk.transpose(0, 1), w_t) for chunk, w_t in
-                 zip(kv.split(counts), self._relation_weights(type_ids), strict=True)]
-        k_rel, v_rel = torch.cat(parts, 1).view(2, h, -1, d).unbind(0)  # (H, L, D) each
+        k_rel, v_rel = self._relation_transform(kv.split(counts), type_ids)  # (H, L, D)
         p = torch.cat([self.p_rel["__".join(self.edge_types[t])] for t in type_ids], 0)
         p = p.repeat_interleave(torch.as_tensor(counts, device=kqv.device), dim=0)
         alpha = (q.index_select(0, dst) * k_rel.transpose(0, 1)).sum(-1) * p / math.sqrt(d)
@@ -101,26 +99,27 @@ class FastHGTConv(HGTConv):
         out = scatter(msg, dst, dim=0, dim_size=n_nodes, reduce="sum")
         return out.reshape(n_nodes, self.out_channels)
 
-    def _relation_weights(self, type_ids: list[int]) -> list[Tensor] | tuple[Tensor, ...]:
-        """Per listed edge type, its key and value matrices of every head: (2H, D, D) each.
+    def _relation_transform(self, chunks: tuple[Tensor, ...], type_ids: list[int]
+                            ) -> tuple[Tensor, Tensor]:
+        """Keys and values of the edges times their type's per-head matrices.
+
+        ``chunks``: per edge type t (in ``type_ids`` order) its (n_t, 2H, D) keys ‖ values.
+        Returns (k_rel, v_rel), each (H, L, D) with the edges in chunk order.
 
         HeteroLinear's type index of (head, edge type) is ``head * n_types + type``, so its
         weight viewed as (H, n_types, D, D) holds each edge type's per-head matrices. With
-        gradients, only the listed types are gathered (the backward is one ``index_add``).
-        Without (acting), the stacked matrices are kept between calls and re-made only when
-        a weight changes (tensor version counters), so no per-call copies are made.
+        gradients, the listed types' matrices are gathered once (the backward is one
+        ``index_add``, not a full-size zero-filled gradient per type); without (acting), the
+        matrices are read in place (no per-call copies of the weights).
         """
         h, d, n = self.heads, self.out_channels // self.heads, len(self.edge_types)
-        wk, wv = self.k_rel.weight, self.v_rel.weight
+        wk, wv = self.k_rel.weight.view(h, n, d, d), self.v_rel.weight.view(h, n, d, d)
+        rows = [chunk.transpose(0, 1) for chunk in chunks]  # (2H, n_t, D) each
         if torch.is_grad_enabled() and (wk.requires_grad or wv.requires_grad):
             types = torch.as_tensor(type_ids, device=wk.device)
-            w = torch.cat([wk.view(h, n, d, d).index_select(1, types),
-                           wv.view(h, n, d, d).index_select(1, types)], 0)
-            return w.unbind(1)
-        key = (wk.data_ptr(), wk._version, wv.data_ptr(), wv._version)
-        if getattr(self, "_stacked_key", None) != key:
-            with torch.no_grad():  # (n_types, 2H, D, D): each type's block contiguous
-                self._stacked = torch.cat([wk.view(h, n, d, d), wv.view(h, n, d, d)],
-                                          0).transpose(0, 1).contiguous()
-            self._stacked_key = key
-        return [self._stacked[t] for t in type_ids]
+            w = torch.cat([wk.index_select(1, types), wv.index_select(1, types)], 0)
+            parts = [torch.bmm(r, w_t) for r, w_t in zip(rows, w.unbind(1), strict=True)]
+            return torch.cat(parts, 1).view(2, h, -1, d).unbind(0)
+        pairs = list(zip(rows, type_ids, strict=True))
+        return (torch.cat([torch.bmm(r[:h], wk[:, t]) for r, t in pairs], 1),
+                torch.cat([torch.bmm(r[h:], wv[:, t]) for r, t in pairs], 1))
