@@ -163,6 +163,28 @@ def test_observations_are_snapshots():
     assert obs2["gssg_node_mask"].sum() >= keep1["gssg_node_mask"].sum()
 
 
+def test_lssg_cache_is_bounded_and_changes_nothing(monkeypatch):
+    from sb3_essgg.envs import essgg_env
+
+    def walk(cap: int) -> tuple[list[dict], int]:
+        monkeypatch.setattr(essgg_env, "LSSG_CACHE_POSES", cap)
+        env = make(max_steps=200)
+        obs, _ = env.reset(seed=5)
+        rng, out, peak = np.random.default_rng(5), [], 0
+        for _ in range(60):
+            obs, *_ = env.step(np.array([rng.integers(1, 5), rng.integers(0, 3)]))
+            out.append({k: v for k, v in obs.items() if k.startswith("lssg_")})
+            peak = max(peak, len(env.unwrapped._lssg))
+        return out, peak
+
+    small, peak_small = walk(3)
+    large, peak_large = walk(10_000)
+    assert peak_small == 3 and peak_large > 10  # the walk visits many poses
+    for a, b in zip(small, large, strict=True):
+        for k in a:
+            np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
 def test_seed_reproducibility():
     def rollout(seed):
         env = make(scene_sampling="random")

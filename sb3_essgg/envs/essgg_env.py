@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any
 
@@ -21,6 +22,8 @@ N_ACTIONS = len(MOVES) * len(ROTATIONS)
 #: ``last_action`` value before the first step.
 START_ACTION = N_ACTIONS
 
+#: LSSG observations kept per env (least recently used dropped first).
+LSSG_CACHE_POSES = 2048
 #: One render cache per process, shared by all envs in it (renders depend only on the pose).
 _RENDER_CACHE = RenderCache(max_bytes=int(os.environ.get("ESSGG_RENDER_CACHE_MB", "1536")) << 20)
 
@@ -137,7 +140,9 @@ class ESSGGEnv(gym.Env):
         self.observation_space = spaces.Dict(obs_spaces)
         # Per-scene caches of pose-only data (read-only, shared by every episode).
         self._pose_edges: dict[str, dict[int, np.ndarray]] = {s.name: {} for s in self.scenes}
-        self._lssg: dict[tuple[str, int], dict[str, np.ndarray]] = {}
+        # LSSG arrays per (scene, pose), least recently used first; ≈ 7 KB a pose, bounded
+        # because 20 envs visiting all 8,096 poses would otherwise hold ≈ 1 GB.
+        self._lssg: OrderedDict[tuple[str, int], dict[str, np.ndarray]] = OrderedDict()
         self._boxes = {s.name: (s.aabb_center - s.aabb_size / 2, s.aabb_center + s.aabb_size / 2)
                        for s in self.scenes}
         self._cycle: list[int] = []
@@ -296,6 +301,10 @@ class ESSGGEnv(gym.Env):
             cached = self.layout.encode("lssg", self.scene, objs, vals,
                                         self.state.lssg_edges(self._pose_index), slot_of)
             self._lssg[key] = cached
+            if len(self._lssg) > LSSG_CACHE_POSES:
+                self._lssg.popitem(last=False)
+        else:
+            self._lssg.move_to_end(key)
         return cached
 
     def _observation(self) -> dict[str, np.ndarray]:
