@@ -95,4 +95,29 @@ def load_model(algo: str, folder: str | Path, exp_id: int = 0, load_best: bool =
         raise ValueError(f"unknown algo {algo!r}: expected one of {sorted(ALGOS)}")
     run = experiment_dir(folder, algo, exp_id)
     path = checkpoint_path(run, load_best)
-    return ALGOS[algo].load(path, device=device), training_config(run), path
+    return (load_checkpoint(ALGOS[algo], path, device=device), training_config(run), path)
+
+
+def load_checkpoint(algo_class: Any, path: str | Path, device: str = "cpu") -> Any:
+    """``algo_class.load(path)`` without re-reading an imitation ``pretrained_encoder``.
+
+    A model warm-started with ``ESSGGExtractor(pretrained_encoder=FILE)`` keeps FILE in its
+    saved ``policy_kwargs``; SB3 would rebuild the extractor from it (and fail once FILE has
+    moved) only for the saved weights to overwrite it. The kwarg is dropped for loading.
+    """
+    import zipfile
+
+    from stable_baselines3.common.save_util import json_to_data
+
+    try:
+        with zipfile.ZipFile(path) as zf:
+            data = json_to_data(zf.read("data").decode())
+    except (OSError, KeyError, zipfile.BadZipFile, ValueError) as err:
+        raise ValueError(f"checkpoint {str(path)!r} is not an SB3 model zip: {err}") from err
+    custom: dict[str, Any] = {}
+    kwargs = data.get("policy_kwargs") or {}
+    fe_kwargs = kwargs.get("features_extractor_kwargs") or {}
+    if fe_kwargs.get("pretrained_encoder"):
+        custom["policy_kwargs"] = {**kwargs, "features_extractor_kwargs": {
+            **fe_kwargs, "pretrained_encoder": None}}
+    return algo_class.load(path, device=device, custom_objects=custom)

@@ -4,6 +4,7 @@ best checkpoint / resume / early stopping, and the ``pretrained_encoder`` warm s
 from __future__ import annotations
 
 import json
+import shutil
 
 import gymnasium as gym
 import numpy as np
@@ -202,6 +203,26 @@ def test_encoder_warm_starts_sb3_a2c(overfit_run):
     assert not torch.equal(w, warm2.policy.action_net.weight)
     torch.testing.assert_close(w @ w.T, 1e-4 * torch.eye(w.shape[0]), atol=1e-7, rtol=0)
     warm.learn(8)  # trains with the loaded extractor
+
+
+def test_warm_started_checkpoint_loads_after_the_encoder_file_moved(overfit_run, tmp_path):
+    from sb3_essgg.checkpoints import load_checkpoint
+
+    out, _ = overfit_run
+    moving = tmp_path / "encoder.pt"
+    shutil.copy(out / "encoder.pt", moving)
+    model = _a2c(str(moving), seed=1)
+    model.learn(8)
+    model.save(tmp_path / "warm.zip")
+    moving.unlink()
+    with pytest.raises(FileNotFoundError):  # what plain SB3 loading does
+        A2C.load(tmp_path / "warm.zip", device="cpu")
+    loaded = load_checkpoint(A2C, tmp_path / "warm.zip")
+    for (k, a), b in zip(model.policy.state_dict().items(),
+                         loaded.policy.state_dict().values(), strict=True):
+        torch.testing.assert_close(b, a, msg=k)
+    with pytest.raises(ValueError, match="not an SB3 model zip"):
+        load_checkpoint(A2C, out / "encoder.pt")
 
 
 def test_mismatched_encoder_gives_clear_error(overfit_run, space, tmp_path):
