@@ -39,11 +39,8 @@ class FastHGTConv(HGTConv):
     def forward(self, x_dict: dict[str, Tensor], edge_index_dict: dict[tuple, Tensor]
                 ) -> dict[str, Tensor]:
         kqv = self.kqv_lin(x_dict)
-        offset, start = {}, 0
-        for node_type, x in x_dict.items():
-            offset[node_type], start = start, start + x.size(0)
-        n_total = start
-        kqv_all = torch.cat([kqv[t] for t in x_dict], 0)
+        # HGTConv's own helper: node types concatenated in x_dict order, with their offsets.
+        kqv_all, offset = self._cat({t: kqv[t] for t in x_dict})
         srcs, dsts, type_ids, counts = [], [], [], []
         for edge_type, ei in edge_index_dict.items():
             src, _, dst = edge_type
@@ -54,7 +51,7 @@ class FastHGTConv(HGTConv):
         long = dict(dtype=torch.long, device=kqv_all.device)
         src = torch.cat(srcs) if srcs else torch.zeros(0, **long)
         dst = torch.cat(dsts) if dsts else torch.zeros(0, **long)
-        agg = self._attend(kqv_all, src, dst, type_ids, counts, n_total)
+        agg = self._attend(kqv_all, src, dst, type_ids, counts, kqv_all.size(0))
         out_dict = {}
         for node_type, x in x_dict.items():
             if node_type in self.dst_node_types:
