@@ -1,6 +1,7 @@
 """ESSGGExtractor speed per vision mode and batch size; prints JSON.
 
     python bench/extractor_throughput.py [--batches 1 40 400] [--threads 2] [--repeats 3]
+        [--modes finetune frozen cached none] [--graph-layers 2] [--acting-graph 4 10]
 
 For each vision mode (``finetune``, ``frozen``, ``cached``, ``none``) and batch size: samples/s
 of the forward pass (no grad) and of forward + backward (training), on real ``ESSGG-v0``
@@ -8,6 +9,12 @@ observations (224×224 renders of random-walk poses on the training kitchens). `
 the 512-d frozen ResNet18 features instead of the image (see ``vision_cache.py``);
 ``cached_speedup_vs_frozen`` is the ratio of their forward samples/s, i.e. what precomputing
 the backbone saves per step.
+
+``--acting-graph B ...`` compares, per acting batch B (= envs), the two ways an on-policy update
+can get its features for the largest batch's steps, in ms per step: ``re_encode`` (acting
+forward passes of B steps without grad, then one forward + backward of the whole batch — what
+the project's algorithms do) and ``keep_acting_graph`` (acting forward passes with grad whose
+graphs the update backpropagates through, no second forward).
 """
 
 from __future__ import annotations
@@ -52,22 +59,49 @@ def _time(fn, repeats: int) -> float:
     return (time.perf_counter() - t0) / repeats
 
 
+def _acting_graph(model: ESSGGExtractor, batch: dict[str, torch.Tensor], envs: int,
+                  repeats: int) -> dict[str, float]:
+    """ms per step of re-encoding vs keeping the acting graphs (see the module docstring)."""
+    n = next(iter(batch.values())).shape[0]
+    steps = [{k: v[i:i + envs] for k, v in batch.items()} for i in range(0, n, envs)]
+
+    def re_encode() -> None:
+        with torch.no_grad():
+            for x in steps:
+                model(x)
+        model.zero_grad()
+        model(batch).sum().backward()
+
+    def keep_acting_graph() -> None:
+        model.zero_grad()
+        torch.cat([model(x) for x in steps]).sum().backward()
+
+    return {name: round(1e3 * _time(fn, repeats) / n, 2)
+            for name, fn in (("re_encode", re_encode), ("keep_acting_graph", keep_acting_graph))}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--batches", type=int, nargs="+", default=[1, 40, 400])
     parser.add_argument("--threads", type=int, default=2)
     parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--modes", nargs="+", default=["finetune", "frozen", "cached", "none"],
+                        choices=("finetune", "frozen", "cached", "none"))
+    parser.add_argument("--graph-layers", type=int, default=2,
+                        help="HGT layers per graph encoder (project default 2)")
+    parser.add_argument("--acting-graph", type=int, nargs="*", default=[], metavar="ENVS",
+                        help="acting batch sizes for the re-encode vs keep-graph comparison")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)
     warnings.filterwarnings("ignore", message="ResNet18 ImageNet weights")
     space, data = _observations(max(args.batches))
     results: dict[str, dict] = {}
-    for vision in ("finetune", "frozen", "cached", "none"):
+    for vision in args.modes:
         torch.manual_seed(0)
         keys = [k for k in space.spaces if (k != "rgb" or vision in ("finetune", "frozen"))
                 and (k != "rgb_features" or vision == "cached")]
         sub = spaces.Dict({k: space[k] for k in keys})
-        model = ESSGGExtractor(sub, vision=vision).train()
+        model = ESSGGExtractor(sub, vision=vision, graph_layers=args.graph_layers).train()
         results[vision] = {"features_dim": model.features_dim}
         for b in args.batches:
             batch = preprocess_obs({k: torch.as_tensor(data[k][:b]) for k in keys}, sub)
@@ -84,12 +118,20 @@ def main() -> None:
                 "forward_samples_per_s": round(b / _time(forward, args.repeats), 1),
                 "forward_backward_samples_per_s": round(b / _time(train_step, args.repeats), 1),
             }
-    b1 = f"batch_{args.batches[0]}"
-    speedup = (results["cached"][b1]["forward_samples_per_s"]
-               / results["frozen"][b1]["forward_samples_per_s"])
-    print(json.dumps({"bench": "extractor_throughput", "version": sb3_essgg.__version__,
-                      "threads": args.threads, "image_size": 224, "results": results,
-                      f"cached_speedup_vs_frozen_{b1}": round(speedup, 2)}, indent=2))
+        if args.acting_graph:
+            largest = preprocess_obs({k: torch.as_tensor(data[k]) for k in keys}, sub)
+            results[vision][f"acting_graph_ms_per_step_{max(args.batches)}_steps"] = {
+                f"envs_{e}": _acting_graph(model, largest, e, args.repeats)
+                for e in args.acting_graph}
+    out = {"bench": "extractor_throughput", "version": sb3_essgg.__version__,
+           "threads": args.threads, "graph_layers": args.graph_layers, "image_size": 224,
+           "results": results}
+    if {"cached", "frozen"} <= set(args.modes):
+        b1 = f"batch_{args.batches[0]}"
+        out[f"cached_speedup_vs_frozen_{b1}"] = round(
+            results["cached"][b1]["forward_samples_per_s"]
+            / results["frozen"][b1]["forward_samples_per_s"], 2)
+    print(json.dumps(out, indent=2))
 
 
 if __name__ == "__main__":
