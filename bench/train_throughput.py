@@ -5,7 +5,7 @@
         [--reinforce-episodes N] [--graph-layers 2] [--out FILE]
 
 Agents: ``a2c_lstm``, ``a2c_transformer``, ``reinforce_lstm``, ``reinforce_transformer`` (the
-thesis configs of :mod:`sb3_essgg.algos.thesis`: encoder of thesis size, sequence core, MLP),
+thesis configs of :mod:`sb3_essgg.zoo.thesis`: encoder of thesis size, sequence core, MLP),
 ``sb3_a2c`` (SB3 A2C, ``MultiInputPolicy`` with the same extractor, pi/vf [512, 512]) and
 ``recurrent_ppo`` (sb3-contrib, 2-layer LSTM 512, one epoch on one full batch so that its
 update costs what an A2C update does). Each agent runs in its own process (so its peak RSS is
@@ -58,9 +58,9 @@ def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
           reinforce_episodes: int | None = None, graph_layers: int = 2) -> Any:
     """The model of ``agent`` with thesis sizes (HGT layers per graph encoder:
     ``graph_layers``) on a fresh VecEnv."""
-    from sb3_essgg.algos import ZOO_ALGOS
-    from sb3_essgg.algos.thesis import thesis_hyperparams
     from sb3_essgg.features import ESSGGExtractor
+    from sb3_essgg.zoo import ZOO_ALGOS
+    from sb3_essgg.zoo.thesis import thesis_hyperparams
 
     if agent in ("sb3_a2c", "recurrent_ppo"):
         env = _env(vision, n_envs, scenes, 0.014, seed)
@@ -93,7 +93,8 @@ def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
 
 def _loss_of_batch(model: Any) -> Any:
     """Forward pass of the last update's batch as one scalar (all outputs contribute)."""
-    from sb3_essgg.algos import REINFORCE, RecurrentA2C
+    from sb3_essgg.recurrent_a2c import RecurrentA2C
+    from sb3_essgg.reinforce import REINFORCE
 
     if isinstance(model, RecurrentA2C):
         values, log_prob, entropy = model.evaluate_rollout(model.rollout_buffer.sequences())
@@ -112,7 +113,7 @@ def _loss_of_batch(model: Any) -> Any:
 
 
 def _batch_steps(model: Any) -> int:
-    from sb3_essgg.algos import REINFORCE
+    from sb3_essgg.reinforce import REINFORCE
 
     if isinstance(model, REINFORCE):
         return int(model.rollout_buffer.batch().lengths.sum())

@@ -3,11 +3,11 @@
     python train.py --algo reinforce --env ESSGG-v0
 
 The Transformer variant is hyperparams/reinforce_transformer.py (pass it with --conf-file).
-Values and the choices the thesis leaves open: :mod:`sb3_essgg.algos.thesis`. Vision is the
+Values and the choices the thesis leaves open: :mod:`sb3_essgg.zoo.thesis`. Vision is the
 frozen ResNet18 cached per pose (as in a2c.py); in a copy of this file pass
 ``vision="finetune"`` (the thesis, slow on a CPU) or ``vision="none"`` (graphs only).
 """
 
-from sb3_essgg.algos.thesis import thesis_hyperparams
+from sb3_essgg.zoo import thesis_hyperparams
 
 hyperparams = {"ESSGG-v0": thesis_hyperparams("reinforce", "lstm")}

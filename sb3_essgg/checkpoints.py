@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import yaml
 
-ENV_ID = "ESSGG-v0"
+from sb3_essgg import ENV_ID
 
 
 def experiment_dir(folder: str | Path, algo: str, exp_id: int = 0) -> Path:
@@ -88,7 +88,7 @@ def load_model(algo: str, folder: str | Path, exp_id: int = 0, load_best: bool =
     """(model, training hyperparameters, checkpoint path) of a zoo run."""
     from rl_zoo3 import ALGOS
 
-    from sb3_essgg.algos import register_zoo
+    from sb3_essgg.zoo import register_zoo
 
     register_zoo()
     if algo not in ALGOS:

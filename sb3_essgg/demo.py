@@ -13,7 +13,7 @@ from pathlib import Path
 import cv2
 import gymnasium as gym
 
-import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, make_agent
 from sb3_essgg.envs.essgg_env import MOVES, ROTATIONS
 
@@ -27,7 +27,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     parser.add_argument("--out", type=Path, default=Path("logs/demo"))
     args = parser.parse_args(argv)
 
-    env = gym.make("ESSGG-v0", scenes=args.scene, max_steps=args.max_steps,
+    env = gym.make(ENV_ID, scenes=args.scene, max_steps=args.max_steps,
                    render_mode="rgb_array")
     agent = make_agent(args.agent, seed=args.seed, stop_prob=0.0)
     obs, info = env.reset(seed=args.seed)

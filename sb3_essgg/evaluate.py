@@ -30,7 +30,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, make_agent
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.metrics import aggregate, recall_curve
@@ -171,10 +171,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             extra = {"spin_steps": args.spin_steps} if args.agent == "spin" else {}
             agent = make_agent(args.agent, seed=args.seed, stop_prob=args.stop_prob, **extra)
             agents.append((args.agent, agent,
-                           gym.make("ESSGG-v0", **{**config["env_kwargs"], **overrides})))
+                           gym.make(ENV_ID, **{**config["env_kwargs"], **overrides})))
         if args.compare_random and (args.algo or args.agent != "random"):
             agents.append(("random", make_agent("random", seed=args.seed),
-                           gym.make("ESSGG-v0", **{"observe_rgb": False, **overrides})))
+                           gym.make(ENV_ID, **{"observe_rgb": False, **overrides})))
         results[mode] = {}
         for label, agent, env in agents:
             plot_dir = args.out / f"{label}_{mode}" if args.out else None

@@ -17,14 +17,11 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.torch_layers import CombinedExtractor
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
-from sb3_essgg.algos import (
-    REINFORCE,
-    RecurrentA2C,
-    discounted_returns,
-    normalise_returns,
-    register_zoo,
-)
 from sb3_essgg.checkpoints import experiment_dir
+from sb3_essgg.common.sequence import discounted_returns
+from sb3_essgg.recurrent_a2c import RecurrentA2C
+from sb3_essgg.reinforce import REINFORCE, normalise_returns
+from sb3_essgg.zoo import register_zoo
 
 ROOT = Path(__file__).resolve().parents[1]
 TOL = 1e-5
@@ -255,7 +252,7 @@ hyperparams = {"ESSGG-v0": {
     "callback": "sb3_essgg.callbacks.EpisodeMetricsCallback",
 }}
 '''
-ZOO_RUN = ("import sys, sb3_essgg.algos, train; sb3_essgg.algos.register_zoo(); "
+ZOO_RUN = ("import sys, sb3_essgg.zoo, train; sb3_essgg.zoo.register_zoo(); "
            "sys.argv = ['train.py', *sys.argv[1:]]; train.main()")
 
 

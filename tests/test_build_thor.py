@@ -11,19 +11,19 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from shared_data import RAW, needs_raw
+from thor_standin import RecordedController, StandinInterrupt
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
 from sb3_essgg.scenes import load_scene
-from sb3_essgg.scenes.build_thor import (
+from sb3_essgg.scenes.pipeline.build_thor import (
     Frames,
     ThorUnavailableError,
     build_scene,
     main,
     make_controller,
 )
-from sb3_essgg.scenes.relations import recorded_visibility_params
+from sb3_essgg.scenes.pipeline.relations import recorded_visibility_params
 from sb3_essgg.scenes.scene import read_scene_file
-from sb3_essgg.scenes.thor_standin import RecordedController, StandinInterrupt
 
 PACKAGE = Path(sb3_essgg.__file__).parent
 
@@ -227,7 +227,8 @@ def test_clear_error_when_the_controller_cannot_start(monkeypatch):
 def test_only_the_builder_imports_ai2thor():
     importers = [p.relative_to(PACKAGE).as_posix() for p in PACKAGE.rglob("*.py")
                  if "import ai2thor" in p.read_text() or "from ai2thor" in p.read_text()]
-    assert importers == ["scenes/build_thor.py"]
-    code = ("import sys, sb3_essgg.scenes.build_thor, sb3_essgg.scenes.thor_standin; "
+    assert importers == ["scenes/pipeline/build_thor.py"]
+    code = ("import sys, sb3_essgg.scenes.pipeline.build_thor, thor_standin; "
             "assert 'ai2thor' not in sys.modules")
-    subprocess.run([sys.executable, "-c", code], check=True, timeout=60)
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=60,
+                   cwd=Path(__file__).parent)

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from shared_data import RAW, needs_raw
 
-from sb3_essgg.scenes.relations import (
+from sb3_essgg.scenes.pipeline.relations import (
     DEFAULT_RULES,
     THESIS_VISIBILITY,
     Agreement,

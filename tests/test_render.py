@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from sb3_essgg.scenes.render import (
+from sb3_essgg.scenes.drawing.render import (
     FACE_SHADE,
     CameraConfig,
     RenderCache,

@@ -7,7 +7,7 @@ import numpy as np
 
 import sb3_essgg  # noqa: F401
 from sb3_essgg.scenes import load_scene
-from sb3_essgg.scenes.render import CameraConfig, render_view
+from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
 
 CAMERA = CameraConfig(width=112, height=112)
 

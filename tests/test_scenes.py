@@ -20,7 +20,7 @@ from sb3_essgg.scenes import (
     resolve_scenes,
 )
 from sb3_essgg.scenes.catalog import DATA_DIR
-from sb3_essgg.scenes.convert import convert_file, parse_viewpoint_key
+from sb3_essgg.scenes.pipeline.convert import convert_file, parse_viewpoint_key
 from sb3_essgg.scenes.scene import read_scene_file, save_scene
 
 

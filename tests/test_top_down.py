@@ -8,8 +8,8 @@ import cv2
 import numpy as np
 import pytest
 
-from sb3_essgg.scenes import top_down as td
-from sb3_essgg.scenes.top_down import top_down
+from sb3_essgg.scenes.drawing import top_down as td
+from sb3_essgg.scenes.drawing.top_down import top_down
 
 GRID = np.arange(-2.0, 2.01, 0.25)
 CELLS = np.array([(x, z) for x in GRID for z in GRID])  # 4 m x 4 m reachable square

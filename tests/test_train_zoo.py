@@ -9,9 +9,9 @@ from pathlib import Path
 
 import pytest
 
-import train
 from sb3_essgg import evaluate
 from sb3_essgg.checkpoints import experiment_dir
+from sb3_essgg.zoo import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 CONF = '''
@@ -30,19 +30,29 @@ hyperparams = {"ESSGG-v0": {
 
 
 def test_default_config_is_this_repos_hyperparams():
-    argv = train.with_default_config(["--algo", "a2c", "--env", "ESSGG-v0"])
+    argv = cli.with_default_config(["--algo", "a2c", "--env", "ESSGG-v0"])
     assert argv[-2:] == ["--conf-file", str(ROOT / "hyperparams" / "a2c.py")]
-    assert train.with_default_config(["--algo", "a2c", "--conf-file", "x.py"])[-1] == "x.py"
+    assert cli.with_default_config(["--algo", "a2c", "--conf-file", "x.py"])[-1] == "x.py"
+    # the zoo's own argparse accepts the "=" forms: so must the default-config logic
+    argv = cli.with_default_config(["--algo=a2c", "--env", "ESSGG-v0"])
+    assert argv[-1] == str(ROOT / "hyperparams" / "a2c.py")
+    assert cli.with_default_config(["--algo=a2c", "--conf-file=x.py"]) == [
+        "--algo=a2c", "--conf-file=x.py"]
+
+
+def test_conf_file_without_value_is_an_argparse_error():
+    with pytest.raises(SystemExit):
+        cli.with_default_config(["--algo", "a2c", "--conf-file"])
 
 
 def test_eval_env_gets_the_config_env_kwargs(tmp_path):
     conf = tmp_path / "tiny_a2c.py"
     conf.write_text(CONF)
-    argv = train.with_eval_env_kwargs(["--algo", "a2c", "--conf-file", str(conf)])
+    argv = cli.with_eval_env_kwargs(["--algo", "a2c", "--conf-file", str(conf)])
     i = argv.index("--eval-env-kwargs")
     assert argv[i + 1:] == ["scenes:['FloorPlan4', 'FloorPlan11']", "observe_rgb:False",
                             "step_penalty:0.014"]
-    assert "--eval-env-kwargs" not in train.with_eval_env_kwargs(
+    assert "--eval-env-kwargs" not in cli.with_eval_env_kwargs(
         ["--conf-file", str(conf), "--env-kwargs", "observe_rgb:False"])
 
 
@@ -120,7 +130,7 @@ def test_repo_hyperparams_build_and_learn(conf):
     import gymnasium as gym
     from rl_zoo3 import ALGOS
 
-    from sb3_essgg.algos import register_zoo
+    from sb3_essgg.zoo import register_zoo
 
     register_zoo()
     ns: dict = {}

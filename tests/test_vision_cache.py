@@ -13,7 +13,7 @@ from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.features.extractor import imagenet_normalize
 from sb3_essgg.features.vision_cache import CachedVisionWrapper, VisionFeatureCache
 from sb3_essgg.scenes import load_scene
-from sb3_essgg.scenes.render import render_view
+from sb3_essgg.scenes.drawing.render import render_view
 
 pytestmark = pytest.mark.filterwarnings("ignore:ResNet18 ImageNet weights")
 

@@ -15,7 +15,7 @@ from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfi
 from sb3_essgg.envs.motion import MOVES, ROTATIONS, next_pose
 from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout
 from sb3_essgg.scenes.catalog import resolve_scenes
-from sb3_essgg.scenes.render import CameraConfig, RenderCache, render_view
+from sb3_essgg.scenes.drawing.render import CameraConfig, RenderCache, render_view
 from sb3_essgg.scenes.scene import N_HEADINGS, Scene
 
 N_ACTIONS = len(MOVES) * len(ROTATIONS)
@@ -246,7 +246,7 @@ class ESSGGEnv(gym.Env):
     def top_down(self, path: str | os.PathLike | None = None, title: str | None = None
                  ) -> np.ndarray:
         """Floor plan with objects (seen in green) and this episode's path; PNG if ``path``."""
-        from sb3_essgg.scenes.top_down import top_down
+        from sb3_essgg.scenes.drawing.top_down import top_down
 
         lo, hi = self._boxes[self.scene.name]
         return top_down(lo, hi, self.scene.object_types, self.scene.grid_xz, self.trajectory,

@@ -48,7 +48,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.expert.expert import ExpertAgent
 from sb3_essgg.scenes.catalog import resolve_scenes
@@ -219,7 +219,7 @@ def generate(scenes: Any = "train", per_scene: int = 10, out: str | os.PathLike 
     names = [s.name for s in resolve_scenes(scenes)]
     env_kwargs = {"scenes": names, "max_steps": int(max_steps), "observe_rgb": bool(rgb),
                   "image_size": int(image_size), "visibility_update": visibility_update}
-    env = gym.make("ESSGG-v0", **env_kwargs)
+    env = gym.make(ENV_ID, **env_kwargs)
     written = skipped = 0
     files, steps, recalls = [], [], []
     jobs = [(name, i) for name in names for i in range(int(per_scene))]

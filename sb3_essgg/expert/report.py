@@ -35,7 +35,7 @@ import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
-import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import RandomWalkAgent
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState
 from sb3_essgg.expert.aco import aco_path, reference_path
@@ -80,8 +80,8 @@ def scene_report(scene: Scene, starts: int = 20, seed: int = 0,
     ratio = aco_a / np.maximum(ref_a, 1e-9)
 
     kwargs = {"scenes": [scene.name], "observe_rgb": False, "visibility_update": visibility_update}
-    full_env = gym.make("ESSGG-v0", max_steps=full_max_steps, **kwargs)
-    short_env = gym.make("ESSGG-v0", max_steps=max_steps, **kwargs)
+    full_env = gym.make(ENV_ID, max_steps=full_max_steps, **kwargs)
+    short_env = gym.make(ENV_ID, max_steps=max_steps, **kwargs)
     steps_full, not_full, recall_short = [], 0, []
     for i, p in enumerate(start_poses):
         recalls = _episode(full_env, ExpertAgent(full_env, seed=[seed, i]), scene, int(p))

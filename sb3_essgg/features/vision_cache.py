@@ -25,7 +25,7 @@ from gymnasium import spaces
 from tqdm import tqdm
 
 from sb3_essgg.features.extractor import RESNET18_FILE, imagenet_normalize, resnet18_backbone
-from sb3_essgg.scenes.render import CameraConfig, render_view
+from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
 from sb3_essgg.scenes.scene import Scene
 
 FEATURE_DIM = 512

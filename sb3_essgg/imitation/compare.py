@@ -34,10 +34,10 @@ from stable_baselines3 import A2C
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.logger import configure
 
-import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.callbacks import EpisodeMetricsCallback
 from sb3_essgg.imitation.model import read_encoder
-from sb3_essgg.zoo import CACHED_VISION
+from sb3_essgg.zoo.blocks import CACHED_VISION
 
 VARIANTS = ("scratch", "warm")
 #: zoo keys handled here; the rest go to the A2C constructor.
@@ -49,7 +49,7 @@ def _import(path: str) -> Any:
     return getattr(importlib.import_module(module), name)
 
 
-def load_conf(conf: str | Path, env_id: str = "ESSGG-v0") -> dict[str, Any]:
+def load_conf(conf: str | Path, env_id: str = ENV_ID) -> dict[str, Any]:
     """The ``hyperparams[env_id]`` dict of an rl-zoo ``.py`` hyperparams file."""
     return copy.deepcopy(runpy.run_path(str(conf))["hyperparams"][env_id])
 
@@ -86,7 +86,7 @@ def run(variant: str, seed: int, encoder: str, conf: dict[str, Any], timesteps: 
     if window % per_iteration:
         raise ValueError(f"--window {window} must be a multiple of n_envs·n_steps = "
                          f"{per_iteration}")
-    env = make_vec_env("ESSGG-v0", n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
+    env = make_vec_env(ENV_ID, n_envs=n_envs, seed=seed, env_kwargs=env_kwargs,
                        wrapper_class=_import(wrapper) if wrapper else None)
     model = A2C(hp.get("policy", "MultiInputPolicy"), env, seed=seed, device="cpu",
                 policy_kwargs=policy_kwargs, **algo_kwargs)

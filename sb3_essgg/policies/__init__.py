@@ -1,8 +1,7 @@
 """Thesis navigation policies: a sequence core (LSTM / causal Transformer / none) over
 :class:`~sb3_essgg.features.ESSGGExtractor` features, a shared MLP trunk and two heads."""
 
-from sb3_essgg.policies.policy import SequenceActorCriticPolicy, ThesisTrunk
-from sb3_essgg.policies.sequence import (
+from sb3_essgg.policies.cores import (
     SEQUENCE_MODELS,
     CachedEncoderLayer,
     IdentityCore,
@@ -11,6 +10,7 @@ from sb3_essgg.policies.sequence import (
     TransformerCore,
     make_core,
 )
+from sb3_essgg.policies.policy import SequenceActorCriticPolicy, ThesisTrunk
 
 __all__ = ["SEQUENCE_MODELS", "CachedEncoderLayer", "IdentityCore", "LSTMCore", "SeqState",
            "SequenceActorCriticPolicy", "ThesisTrunk", "TransformerCore", "make_core"]

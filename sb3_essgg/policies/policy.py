@@ -1,7 +1,7 @@
 """``SequenceActorCriticPolicy``: the thesis navigation policy (6.2.2) as an SB3 policy.
 
 Per step the features extractor (default :class:`~sb3_essgg.features.ESSGGExtractor`) encodes
-the observation; a sequence core (:mod:`sb3_essgg.policies.sequence`: 2-layer LSTM 512, causal
+the observation; a sequence core (:mod:`sb3_essgg.policies.cores`: 2-layer LSTM 512, causal
 Transformer, or none) runs over the episode; a shared trunk (two Linear–LayerNorm–ReLU blocks of
 512) feeds a policy head and a value head of the same shape (Linear–LayerNorm–ReLU, then SB3's
 ``action_net`` / ``value_net`` as the final Linear) over the MultiDiscrete action.
@@ -26,7 +26,7 @@ from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
 from sb3_essgg.features import ESSGGExtractor
-from sb3_essgg.policies.sequence import SEQUENCE_MODELS, SeqState, make_core
+from sb3_essgg.policies.cores import SEQUENCE_MODELS, SeqState, make_core
 
 
 def ln_relu_blocks(in_dim: int, dims: Sequence[int]) -> nn.Sequential:
@@ -83,7 +83,7 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
         Other arguments as in SB3's ``ActorCriticPolicy``.
 
     Observations inside one call are ``T × B`` steps flattened time-major (step-major); the
-    state and ``episode_starts`` give the layout (see :mod:`sb3_essgg.policies.sequence`).
+    state and ``episode_starts`` give the layout (see :mod:`sb3_essgg.policies.cores`).
     """
 
     def __init__(self, observation_space: spaces.Space, action_space: spaces.Space,

@@ -1,4 +1,5 @@
-"""Scene data: the shipped AI2-THOR kitchens, their loader, and rendering."""
+"""Scene data: the data model (:mod:`.scene`) and the shipped kitchens (:mod:`.catalog`);
+the data pipeline lives in :mod:`.pipeline`, drawing in :mod:`.drawing`."""
 
 from sb3_essgg.scenes.catalog import SPLITS, list_scenes, load_scene, resolve_scenes
 from sb3_essgg.scenes.scene import (

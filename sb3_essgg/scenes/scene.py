@@ -279,7 +279,8 @@ def read_scene_file(path: str | Path) -> Scene:
     if version != FORMAT_VERSION:
         raise SceneFormatError(
             f"scene file {str(path)!r}: field 'format_version' is {version}, this sb3_essgg reads "
-            f"version {FORMAT_VERSION}; regenerate it with python -m sb3_essgg.scenes.convert"
+            f"version {FORMAT_VERSION}; regenerate it with "
+            "python -m sb3_essgg.scenes.pipeline.convert"
         )
     kwargs = {k: arrays[k] for k in _FIELDS if k != "format_version"}
     kwargs["name"] = str(arrays["name"])

@@ -18,7 +18,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.buffers import DictRolloutBuffer
 
-from sb3_essgg.policies.sequence import SeqState
+from sb3_essgg.policies.cores import SeqState
 
 
 class SequenceSamples(NamedTuple):

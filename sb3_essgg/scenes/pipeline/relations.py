@@ -10,7 +10,7 @@ Relations are computed among the objects visible in one frame (:func:`extract_re
 unioned over all poses of a scene (:func:`union_relations`), following the data set's README
 ("How the relations were extracted"). Where the README is ambiguous, :class:`Rules` holds the
 reading that reproduces the shipped ground truth best (see :func:`measure_agreement` and
-``python -m sb3_essgg.scenes.relations --src DIR``, which prints the per-scene agreement).
+``python -m sb3_essgg.scenes.pipeline.relations --src DIR``, which prints the per-scene agreement).
 """
 
 from __future__ import annotations

@@ -1,7 +1,8 @@
 """A stand-in for ``ai2thor.controller.Controller`` that answers from a recorded raw scene.
 
-Used to test :mod:`sb3_essgg.scenes.build_thor` without Unity. It implements the few actions
-the builder needs — ``GetReachablePositions``, ``Teleport`` and ``Pass`` — and returns events with
+Used to test :mod:`sb3_essgg.scenes.pipeline.build_thor` without Unity (a test double). It
+implements the few actions the builder needs — ``GetReachablePositions``, ``Teleport`` and
+``Pass`` — and returns events with
 ``metadata`` (``objects``, ``actionReturn``, ``lastActionSuccess``, ``errorMessage``, ``agent``)
 and an RGB ``frame``, like AI2-THOR 5.0:
 
@@ -25,8 +26,8 @@ from typing import Any
 
 import numpy as np
 
-from sb3_essgg.scenes.convert import parse_viewpoint_key
-from sb3_essgg.scenes.relations import (
+from sb3_essgg.scenes.pipeline.convert import parse_viewpoint_key
+from sb3_essgg.scenes.pipeline.relations import (
     load_record,
     node_metadata,
     recorded_visibility_params,

@@ -26,10 +26,10 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_essgg.algos.buffers import SequenceRolloutBuffer, SequenceSamples
-from sb3_essgg.algos.common import SequenceOnPolicyAlgorithm
+from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm
+from sb3_essgg.common.sequence.buffers import SequenceRolloutBuffer, SequenceSamples
 from sb3_essgg.policies import SequenceActorCriticPolicy
-from sb3_essgg.policies.sequence import clone_state, select_state
+from sb3_essgg.policies.cores import clone_state, select_state
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
 

@@ -12,7 +12,7 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import obs_as_tensor, safe_mean
 
 from sb3_essgg.policies import SequenceActorCriticPolicy
-from sb3_essgg.policies.sequence import SeqState
+from sb3_essgg.policies.cores import SeqState
 
 
 class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):

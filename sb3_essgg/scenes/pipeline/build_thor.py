@@ -2,21 +2,21 @@
 
 Usage (needs the optional ``thor`` extra, i.e. ``ai2thor==5.0.0``, and a display or a GPU)::
 
-    python -m sb3_essgg.scenes.build_thor --scene FloorPlan20 --out DIR [--grid 0.25] \
+    python -m sb3_essgg.scenes.pipeline.build_thor --scene FloorPlan20 --out DIR [--grid 0.25] \
         [--frames] [--resume]
 
 It records the scene the way the shipped kitchens were recorded: every reachable position
 (``GetReachablePositions``) × 4 headings, standing, horizon 0, ``Pass``; per pose the objects
 AI2-THOR reports ``visible`` (large ``visibilityDistance``) with their ``distance`` → soft
-visibility v (eq. 13–14), and the relations among them (:mod:`sb3_essgg.scenes.relations`),
-unioned over all poses. The Scene is built by :func:`sb3_essgg.scenes.convert.scene_from_record`
-from a record in the raw recordings' format, so both paths give the same Scene.
+visibility v (eq. 13–14), and the relations among them (:mod:`.relations`), unioned over all
+poses. The Scene is built by :func:`.convert.scene_from_record` from a record in the raw
+recordings' format, so both paths give the same Scene.
 
 Progress is kept per pose in ``DIR/.SCENE.partial/`` (one atomically written file per pose),
 so an interrupted run continues with ``--resume``; the outputs ``DIR/SCENE.scene.npz`` and
 (``--frames``) ``DIR/SCENE.frames.npz`` are written atomically at the end. ``ai2thor`` is imported
 only inside :func:`make_controller`; :func:`build_scene` takes any controller-like object (see
-:class:`sb3_essgg.scenes.thor_standin.RecordedController`).
+:class:`tests/thor_standin.py`'s ``RecordedController``, a test double).
 """
 
 from __future__ import annotations
@@ -35,8 +35,13 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
-from sb3_essgg.scenes.convert import GRID_SIZE, scene_from_record
-from sb3_essgg.scenes.relations import THESIS_VISIBILITY, s_max_of, soft_visibility, union_relations
+from sb3_essgg.scenes.pipeline.convert import GRID_SIZE, scene_from_record
+from sb3_essgg.scenes.pipeline.relations import (
+    THESIS_VISIBILITY,
+    s_max_of,
+    soft_visibility,
+    union_relations,
+)
 from sb3_essgg.scenes.scene import FLAG_NAMES, N_HEADINGS, OBJECT_TYPES, Scene, save_scene
 
 #: Metadata kept per visible object: what the Scene, eq. 13–14 and the relation rules read.

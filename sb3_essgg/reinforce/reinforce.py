@@ -22,8 +22,8 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_essgg.algos.buffers import EpisodeBatch, EpisodeBuffer
-from sb3_essgg.algos.common import SequenceOnPolicyAlgorithm
+from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm
+from sb3_essgg.common.sequence.buffers import EpisodeBatch, EpisodeBuffer
 from sb3_essgg.policies import SequenceActorCriticPolicy
 
 SelfREINFORCE = TypeVar("SelfREINFORCE", bound="REINFORCE")

@@ -16,7 +16,7 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from sb3_essgg.zoo import CACHED_VISION, METRICS_CALLBACK, TABLE_8, env_kwargs
+from sb3_essgg.zoo.blocks import CACHED_VISION, METRICS_CALLBACK, TABLE_8, env_kwargs
 
 #: Table 2: step penalty ρ per (algorithm, sequence model).
 STEP_PENALTY = {("recurrent_a2c", "lstm"): 0.014, ("recurrent_a2c", "transformer"): 0.013,

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m sb3_essgg.scenes.convert --src ../shared/data/ai2thor-kitchens \
+    python -m sb3_essgg.scenes.pipeline.convert --src ../shared/data/ai2thor-kitchens \
         --out sb3_essgg/scenes/data
 
 Source format (see the data set's README): ``nodes`` (objects with raw AI2-THOR metadata),
@@ -172,7 +172,7 @@ def convert_all(src_dir: str | Path, out_dir: str | Path, names: Iterable[str] |
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--src", required=True, help="folder with FloorPlanN.json.gz files")
-    parser.add_argument("--out", default=str(Path(__file__).parent / "data"))
+    parser.add_argument("--out", default=str(Path(__file__).parents[1] / "data"))
     parser.add_argument("--scenes", nargs="*", help="only these scene names")
     args = parser.parse_args(argv)
     for path in convert_all(args.src, args.out, args.scenes):

@@ -1,0 +1,2 @@
+"""Drawing scenes: the schematic egocentric renderer (:mod:`.render`) and top-down episode
+plots (:mod:`.top_down`)."""

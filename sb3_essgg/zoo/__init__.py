@@ -1,0 +1,14 @@
+"""All rl-zoo glue: the shared hyperparams blocks (:mod:`~sb3_essgg.zoo.blocks`), the four
+thesis agents (:mod:`~sb3_essgg.zoo.thesis`), Optuna samplers (:mod:`~sb3_essgg.zoo.samplers`),
+registration (:mod:`~sb3_essgg.zoo.registration`) and the ``train.py`` / ``enjoy.py`` command
+lines (:mod:`~sb3_essgg.zoo.cli`).
+
+The ``hyperparams/*.py`` files import their building blocks from here.
+"""
+
+from sb3_essgg.zoo.blocks import CACHED_VISION, METRICS_CALLBACK, TABLE_8, env_kwargs, policy_kwargs
+from sb3_essgg.zoo.registration import ZOO_ALGOS, register_zoo
+from sb3_essgg.zoo.thesis import STEP_PENALTY, THESIS_TIMESTEPS, thesis_hyperparams
+
+__all__ = ["CACHED_VISION", "METRICS_CALLBACK", "STEP_PENALTY", "TABLE_8", "THESIS_TIMESTEPS",
+           "ZOO_ALGOS", "env_kwargs", "policy_kwargs", "register_zoo", "thesis_hyperparams"]

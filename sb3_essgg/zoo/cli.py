@@ -1,0 +1,111 @@
+"""The ``train.py`` / ``enjoy.py`` command lines: rl-zoo3's own, with this project's additions.
+
+``train.py`` keeps every zoo flag and adds two conveniences, both applied before
+``rl_zoo3.train.train`` parses ``sys.argv``:
+
+* without ``--conf-file``, the config is ``hyperparams/<algo>.py`` of this repository (when it
+  exists), so ``python train.py --algo a2c --env ESSGG-v0`` trains the shipped A2C;
+* the config's ``env_kwargs`` are also given to the zoo's evaluation env (``--eval-freq``,
+  ``-optimize``): rl-zoo3 2.9 copies them only when they come from ``--env-kwargs``, and a
+  default evaluation env has observations the model cannot read.
+
+Flags are read with :mod:`argparse` like the zoo reads them, so ``--algo=a2c`` and
+``--conf-file=FILE`` work, and a flag without its value is an argparse error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import runpy
+import sys
+from pathlib import Path
+from typing import Any
+
+from sb3_essgg import ENV_ID
+
+#: ``hyperparams/`` of the repository checkout (beside ``train.py``).
+HYPERPARAMS = Path(__file__).resolve().parents[2] / "hyperparams"
+
+
+def _parser() -> argparse.ArgumentParser:
+    # Only the flags this module reads; everything else passes through to the zoo unchanged.
+    p = argparse.ArgumentParser(prog="train.py", add_help=False, allow_abbrev=False)
+    p.add_argument("--algo", default="ppo")
+    p.add_argument("--env", default=ENV_ID)
+    p.add_argument("-conf", "--conf-file", dest="conf_file", default=None)
+    p.add_argument("--env-kwargs", dest="env_kwargs", nargs="+", default=None)
+    p.add_argument("--eval-env-kwargs", dest="eval_env_kwargs", nargs="+", default=None)
+    return p
+
+
+def parse_known(argv: list[str]) -> argparse.Namespace:
+    """The flags of ``argv`` this module needs (``--algo``, ``--env``, ``--conf-file``, …)."""
+    args, _ = _parser().parse_known_args(argv)
+    return args
+
+
+def load_config(path: str | Path) -> dict[str, Any]:
+    """The ``hyperparams`` dict of a ``.py`` config file (run with :mod:`runpy`, as a module
+    would be), or of a ``.yml`` file (read by the zoo itself; returned as {} here)."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"--conf-file {str(path)!r}: no such file")
+    if path.suffix != ".py":
+        return {}
+    ns = runpy.run_path(str(path))
+    if not isinstance(ns.get("hyperparams"), dict):
+        raise ValueError(f"--conf-file {str(path)!r}: expected a module-level dict "
+                         "`hyperparams = {env_id: {...}}`")
+    return ns["hyperparams"]
+
+
+def with_default_config(argv: list[str]) -> list[str]:
+    """Add ``--conf-file hyperparams/<algo>.py`` when the user gave none and it exists."""
+    args = parse_known(argv)
+    if args.conf_file is not None:
+        return argv
+    conf = HYPERPARAMS / f"{args.algo}.py"
+    return [*argv, "--conf-file", str(conf)] if conf.is_file() else argv
+
+
+def config_env_kwargs(argv: list[str]) -> dict[str, Any]:
+    """``env_kwargs`` of the ``--conf-file`` in ``argv`` for its ``--env``, or {}."""
+    args = parse_known(argv)
+    if args.conf_file is None:
+        return {}
+    block = load_config(args.conf_file).get(args.env, {})
+    return dict(block.get("env_kwargs", {}))
+
+
+def with_eval_env_kwargs(argv: list[str]) -> list[str]:
+    """Make the zoo's evaluation env use the config's ``env_kwargs`` (see the module doc)."""
+    args = parse_known(argv)
+    if args.env_kwargs is not None or args.eval_env_kwargs is not None:
+        return argv
+    kwargs = config_env_kwargs(argv)
+    return [*argv, "--eval-env-kwargs", *(f"{k}:{v!r}" for k, v in kwargs.items())] \
+        if kwargs else argv
+
+
+def train_main(argv: list[str] | None = None) -> None:
+    """``python train.py …``: the zoo's training with this project's algorithms registered."""
+    from rl_zoo3.train import train
+
+    from sb3_essgg.zoo.registration import register_zoo
+
+    argv = sys.argv[1:] if argv is None else argv
+    register_zoo()  # recurrent_a2c, reinforce: before the zoo builds its --algo choices
+    sys.argv = [sys.argv[0], *with_eval_env_kwargs(with_default_config(argv))]
+    train()
+
+
+def enjoy_main(argv: list[str] | None = None) -> None:
+    """``python enjoy.py …``: the zoo's playback with this project's algorithms registered."""
+    from rl_zoo3.enjoy import enjoy
+
+    from sb3_essgg.zoo.registration import register_zoo
+
+    register_zoo(samplers=False)
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    enjoy()
