@@ -18,9 +18,6 @@ with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs 
 from __future__ import annotations
 
 import argparse
-import csv
-import json
-import os
 from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
@@ -28,11 +25,13 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import pandas as pd
 from tqdm import tqdm
 
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, make_agent
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
+from sb3_essgg.io import atomic_open, atomic_write_json
 from sb3_essgg.metrics import aggregate, recall_curve
 
 
@@ -73,13 +72,6 @@ def summarise(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     return out
 
 
-def _atomic_write(path: Path, write: Callable[[Any], None], mode: str = "w") -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, mode, newline="" if "b" not in mode else None) as fh:
-        write(fh)
-    os.replace(tmp, path)
-
-
 def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mode: str,
               plot_dir: Path | None) -> dict[str, Any]:
     """Run the episodes of one (agent, mode) setting, print its table, return its results."""
@@ -104,18 +96,12 @@ def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mo
 
 
 def _write_outputs(out: Path, results: dict[str, Any]) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out / "metrics.json", lambda fh: json.dump(results, fh, indent=2))
+    atomic_write_json(out / "metrics.json", results)
     rows = [{"agent": r["agent"], "visibility_update": mode, "scene": name, **m}
             for mode, by_agent in results.items() for r in by_agent.values()
             for name, m in r["summary"].items()]
-
-    def write_csv(fh: Any) -> None:
-        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
-        w.writeheader()
-        w.writerows(rows)
-
-    _atomic_write(out / "metrics.csv", write_csv)
+    with atomic_open(out / "metrics.csv", "w", newline="") as fh:
+        pd.DataFrame(rows).to_csv(fh, index=False)
     print(f"wrote {out / 'metrics.json'} and metrics.csv")
 
 

@@ -39,7 +39,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import zipfile
 import zlib
 from pathlib import Path
 from typing import Any
@@ -51,6 +50,7 @@ from tqdm import tqdm
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.expert.expert import ExpertAgent
+from sb3_essgg.io import NpzSchema, atomic_savez
 from sb3_essgg.scenes.catalog import resolve_scenes
 
 FORMAT_VERSION = 1
@@ -73,6 +73,11 @@ _REQUIRED_OBS = ("pose", "last_action")
 
 class DemoFormatError(ValueError):
     """A demonstration file is missing, truncated, corrupt or inconsistent."""
+
+
+DEMO_SCHEMA = NpzSchema("demo file", FORMAT_VERSION, _FIELDS, DemoFormatError,
+                        regenerate="regenerate with python -m sb3_essgg.expert.generate",
+                        finite=("start_pose", "rewards", "node_recall"))
 
 
 def trajectory_seed(seed: int, scene: str, index: int) -> int:
@@ -118,13 +123,8 @@ def record_trajectory(env: gym.Env, scene: str, seed: int) -> dict[str, Any]:
 
 
 def save_demo(path: Path, arrays: dict[str, Any]) -> Path:
-    """Write one trajectory atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **arrays)
-    os.replace(tmp, path)
-    return path
+    """Write one trajectory atomically (:func:`sb3_essgg.io.atomic_savez`)."""
+    return atomic_savez(path, arrays)
 
 
 def load_demo(path: str | os.PathLike) -> dict[str, Any]:
@@ -136,25 +136,7 @@ def load_demo(path: str | os.PathLike) -> dict[str, Any]:
     """
     path = Path(path)
     where = f"demo file {str(path)!r}"
-    if not path.is_file():
-        raise DemoFormatError(f"{where} does not exist")
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            arrays = {k: npz[k] for k in npz.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
-        raise DemoFormatError(f"{where} is truncated or corrupt ({type(exc).__name__}: {exc})"
-                              ) from exc
-    for key, (kinds, ndim) in _FIELDS.items():
-        if key not in arrays:
-            raise DemoFormatError(f"{where}: missing field {key!r}")
-        a = arrays[key]
-        if a.dtype.kind not in kinds or a.ndim != ndim:
-            raise DemoFormatError(f"{where}: field {key!r} has dtype {a.dtype} and {a.ndim} "
-                                  f"dimensions, expected kind {kinds!r} with {ndim}")
-    version = int(arrays["format_version"])
-    if version != FORMAT_VERSION:
-        raise DemoFormatError(f"{where}: field 'format_version' is {version}, expected "
-                              f"{FORMAT_VERSION}; regenerate with sb3_essgg.expert.generate")
+    arrays = DEMO_SCHEMA.load(path)
     actions = arrays["actions"]
     t = actions.shape[0]
     if t < 1 or actions.shape[1] != 2:

@@ -24,8 +24,6 @@ atomically (temporary file, then ``os.replace``).
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import time
 import zlib
 from pathlib import Path
@@ -42,6 +40,7 @@ from sb3_essgg.expert.aco import aco_path, reference_path
 from sb3_essgg.expert.cover import greedy_cover
 from sb3_essgg.expert.expert import ExpertAgent
 from sb3_essgg.expert.navigation import grid_graph
+from sb3_essgg.io import atomic_write_json, atomic_write_text
 from sb3_essgg.scenes.catalog import resolve_scenes
 from sb3_essgg.scenes.scene import Scene
 
@@ -144,12 +143,6 @@ def markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
-
-
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description="Oracle expert report (cover, ACO, steps).")
     parser.add_argument("--scenes", nargs="+", default=["all"],
@@ -177,8 +170,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                            for k, v in vars(args).items()}, "scenes": rows}
     if args.out:
         args.out.mkdir(parents=True, exist_ok=True)
-        _atomic_write_text(args.out / "expert_report.json", json.dumps(result, indent=2))
-        _atomic_write_text(args.out / "expert_report.md", table + "\n")
+        atomic_write_json(args.out / "expert_report.json", result)
+        atomic_write_text(args.out / "expert_report.md", table + "\n")
         print(f"wrote {args.out / 'expert_report.json'} and expert_report.md")
     return result
 

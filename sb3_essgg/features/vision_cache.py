@@ -25,6 +25,7 @@ from gymnasium import spaces
 from tqdm import tqdm
 
 from sb3_essgg.features.extractor import RESNET18_FILE, imagenet_normalize, resnet18_backbone
+from sb3_essgg.io import atomic_open
 from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
 from sb3_essgg.scenes.scene import Scene
 
@@ -113,11 +114,8 @@ class VisionFeatureCache:
                                  "float32; delete it to rebuild")
         if feats is None:
             feats = self._compute(scene)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            with open(tmp, "wb") as fh:
+            with atomic_open(path, "wb") as fh:
                 np.save(fh, feats)
-            os.replace(tmp, path)
         feats.setflags(write=False)
         _MEMORY[(key, scene.name)] = feats
         return feats

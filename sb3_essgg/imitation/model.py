@@ -20,6 +20,7 @@ from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
 from sb3_essgg.envs.essgg_env import N_ACTIONS
 from sb3_essgg.features.extractor import ESSGGExtractor
+from sb3_essgg.io import atomic_torch_save
 
 ENCODER_FORMAT = 1
 #: Extractor kwargs that fix the shape (or meaning) of its weights; must match on load.
@@ -108,15 +109,6 @@ def save_encoder(path: str | os.PathLike, extractor: ESSGGExtractor,
     }
     atomic_torch_save(payload, path)
     return path
-
-
-def atomic_torch_save(obj: Any, path: str | os.PathLike) -> None:
-    """``torch.save`` to a temporary file in the same folder, then ``os.replace``."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
 
 
 def read_encoder(path: str | os.PathLike) -> dict[str, Any]:

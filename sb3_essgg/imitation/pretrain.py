@@ -23,7 +23,6 @@ atomically: temporary file, then ``os.replace``):
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from pathlib import Path
@@ -47,17 +46,12 @@ from sb3_essgg.imitation.dataset import (
     observation_space_for,
     split_by_trajectory,
 )
-from sb3_essgg.imitation.model import ImitationAgent, atomic_torch_save, save_encoder
+from sb3_essgg.imitation.model import ImitationAgent, save_encoder
+from sb3_essgg.io import atomic_torch_save, atomic_write_json
 
 GRAD_CLIP = 0.5  # thesis Table 8
 #: Config entries that may change on --resume (they do not change what an epoch computes).
 RESUMABLE_CHANGES = ("epochs", "patience", "device", "progress")
-
-
-def _write_json(path: Path, data: Any) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, path)
 
 
 def run_epoch(agent: ImitationAgent, loader: DataLoader, weights: torch.Tensor,
@@ -198,13 +192,13 @@ def pretrain(demos: str | os.PathLike = "data/demos", out: str | os.PathLike = "
         atomic_torch_save({"agent": agent.state_dict(), "optimizer": optimizer.state_dict(),
                            "epoch": epoch, "bad_epochs": bad_epochs, "metrics": metrics},
                           state_path)
-        _write_json(out / "metrics.json", metrics)
+        atomic_write_json(out / "metrics.json", metrics)
         bar.set_postfix(loss=f"{tr['loss']:.3f}", acc=f"{tr['accuracy']:.3f}",
                         val_acc=f"{va['accuracy']:.3f}", best=metrics["best_epoch"])
         if metrics["stopped"] == "early":
             break
     bar.close()
-    _write_json(out / "metrics.json", metrics)
+    atomic_write_json(out / "metrics.json", metrics)
     return metrics
 
 

@@ -17,14 +17,14 @@ AI2-THOR yaw: 0 looks along +z, 90 along +x) give the pose index ``p * 4 + k``.
 from __future__ import annotations
 
 import json
-import zipfile
-import zlib
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
+
+from sb3_essgg.io import NpzSchema, atomic_savez
 
 FORMAT_VERSION = 1
 N_HEADINGS = 4
@@ -70,6 +70,12 @@ FLAG_NAMES: tuple[str, ...] = ("receptacle", "openable", "isOpen", "pickupable",
 
 class SceneFormatError(ValueError):
     """A scene file is missing, truncated, corrupt, of another version, or inconsistent."""
+
+
+SCENE_SCHEMA = NpzSchema(
+    "scene file", FORMAT_VERSION, _FIELDS, SceneFormatError,
+    regenerate="regenerate it with python -m sb3_essgg.scenes.pipeline.convert",
+    finite=("grid_size", "positions", "aabb_center", "aabb_size", "grid_xz", "vis_values"))
 
 
 def _freeze(a: np.ndarray) -> np.ndarray:
@@ -245,43 +251,13 @@ class Scene:
 
 
 def save_scene(scene: Scene, path: str | Path) -> Path:
-    """Write a scene atomically (temporary file in the same folder, then rename)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as fh:
-        np.savez_compressed(fh, **scene.to_arrays())
-    tmp.replace(path)
-    return path
+    """Write a scene atomically (:func:`sb3_essgg.io.atomic_savez`)."""
+    return atomic_savez(path, scene.to_arrays())
 
 
 def read_scene_file(path: str | Path) -> Scene:
     """Load and validate one ``.scene.npz`` file; errors name the file and the field."""
-    path = Path(path)
-    if not path.is_file():
-        raise SceneFormatError(f"scene file {str(path)!r} does not exist")
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            arrays = {k: npz[k] for k in npz.files}
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
-        raise SceneFormatError(
-            f"scene file {str(path)!r} is truncated or corrupt ({type(exc).__name__}: {exc})"
-        ) from exc
-    for key, (kinds, ndim) in _FIELDS.items():
-        if key not in arrays:
-            raise SceneFormatError(f"scene file {str(path)!r}: missing field {key!r}")
-        a = arrays[key]
-        if a.dtype.kind not in kinds or a.ndim != ndim:
-            raise SceneFormatError(
-                f"scene file {str(path)!r}: field {key!r} has dtype {a.dtype} and {a.ndim} "
-                f"dimensions, expected kind {kinds!r} with {ndim} dimensions"
-            )
-    version = int(arrays["format_version"])
-    if version != FORMAT_VERSION:
-        raise SceneFormatError(
-            f"scene file {str(path)!r}: field 'format_version' is {version}, this sb3_essgg reads "
-            f"version {FORMAT_VERSION}; regenerate it with "
-            "python -m sb3_essgg.scenes.pipeline.convert"
-        )
+    arrays = SCENE_SCHEMA.load(path)
     kwargs = {k: arrays[k] for k in _FIELDS if k != "format_version"}
     kwargs["name"] = str(arrays["name"])
     kwargs["grid_size"] = float(arrays["grid_size"])

@@ -12,11 +12,12 @@ most of the room) is drawn as an outline only, since filling it would hide every
 from __future__ import annotations
 
 import os
-import tempfile
 from collections.abc import Sequence
 
 import cv2
 import numpy as np
+
+from sb3_essgg.io import atomic_write_bytes
 
 __all__ = ["top_down"]
 
@@ -143,24 +144,8 @@ def top_down(
 
 
 def _write_png_atomic(img_rgb: np.ndarray, path: str | os.PathLike) -> None:
-    """Encode ``img_rgb`` (H,W,3) RGB as PNG and move it into place atomically."""
-    path = os.fspath(path)
-    directory = os.path.dirname(os.path.abspath(path))
-    os.makedirs(directory, exist_ok=True)
+    """Encode ``img_rgb`` (H, W, 3) RGB as PNG and write it atomically."""
     ok, buf = cv2.imencode(".png", cv2.cvtColor(img_rgb, cv2.COLOR_RGB2BGR))
     if not ok:
-        raise RuntimeError(f"PNG encoding failed for {path}")
-    # Same directory, so os.replace is a rename on one file system: readers never see a
-    # half-written file.
-    fd, tmp = tempfile.mkstemp(prefix=".tmp_", suffix=".png", dir=directory)
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(buf.tobytes())
-        os.chmod(tmp, 0o644)  # mkstemp creates 0600; a plot should be readable like any file
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+        raise RuntimeError(f"PNG encoding failed for {os.fspath(path)}")
+    atomic_write_bytes(path, buf.tobytes())

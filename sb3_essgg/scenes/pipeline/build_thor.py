@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import shutil
 import sys
 from collections.abc import Callable
@@ -35,6 +34,7 @@ import cv2
 import numpy as np
 from tqdm import tqdm
 
+from sb3_essgg.io import atomic_savez, atomic_write_bytes
 from sb3_essgg.scenes.pipeline.convert import GRID_SIZE, scene_from_record
 from sb3_essgg.scenes.pipeline.relations import (
     THESIS_VISIBILITY,
@@ -97,12 +97,6 @@ class BuildResult:
     dropped_types: tuple[str, ...]  # object types outside OBJECT_TYPES (not nodes)
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_bytes(data)
-    os.replace(tmp, path)  # atomic on POSIX and Windows: readers see old or new, never half
-
-
 def _slim(obj: dict) -> dict:
     out = {k: obj.get(k) for k in _KEEP}
     box = obj["axisAlignedBoundingBox"]
@@ -131,7 +125,7 @@ class _Progress:
                                  f"state ({meta_path}); delete it to start over")
         else:
             self.dir.mkdir(parents=True)
-            _write_atomic(meta_path, json.dumps(meta).encode())
+            atomic_write_bytes(meta_path, json.dumps(meta).encode())
 
     def path(self, i: int, k: int, suffix: str = ".json") -> Path:
         return self.dir / f"pose_{i:05d}_{k}{suffix}"
@@ -201,8 +195,8 @@ def build_scene(controller: Any, scene: str, out_dir: str | Path, grid: float = 
                                            np.ascontiguousarray(event.frame[..., ::-1]))
                     if not ok:
                         raise RuntimeError(f"could not encode the frame of pose {i}/{k}")
-                    _write_atomic(prog.path(i, k, f".{frame_format}"), buf.tobytes())
-            _write_atomic(prog.path(i, k), json.dumps(pose).encode())
+                    atomic_write_bytes(prog.path(i, k, f".{frame_format}"), buf.tobytes())
+            atomic_write_bytes(prog.path(i, k), json.dumps(pose).encode())
             bar.update(1)
     except BaseException:
         print(f"\ninterrupted: progress kept in {prog.dir}; rerun with --resume", file=sys.stderr)
@@ -258,13 +252,11 @@ def _assemble(scene: str, out_dir: Path, prog: _Progress, grid_xz: list[list[flo
         order = sorted(frame_list, key=lambda f: built.pose_index(f[0], f[1], f[2]))
         blobs = [prog.path(i, k, f".{frame_format}").read_bytes() for *_, i, k in order]
         frames_path = out_dir / f"{scene}.frames.npz"
-        tmp = frames_path.with_name(f".{frames_path.name}.tmp")
-        with open(tmp, "wb") as fh:  # PNG/JPEG bytes are compressed already
-            np.savez(fh, scene=np.array(scene), format=np.array(frame_format),
-                     pose_index=np.array([built.pose_index(*f[:3]) for f in order], np.int32),
-                     offsets=np.cumsum([0] + [len(b) for b in blobs], dtype=np.int64),
-                     data=np.frombuffer(b"".join(blobs), dtype=np.uint8))
-        os.replace(tmp, frames_path)
+        atomic_savez(frames_path, {  # PNG/JPEG bytes are compressed already
+            "scene": np.array(scene), "format": np.array(frame_format),
+            "pose_index": np.array([built.pose_index(*f[:3]) for f in order], np.int32),
+            "offsets": np.cumsum([0] + [len(b) for b in blobs], dtype=np.int64),
+            "data": np.frombuffer(b"".join(blobs), dtype=np.uint8)}, compressed=False)
     scene_path = save_scene(built, out_dir / f"{scene}.scene.npz")
     shutil.rmtree(prog.dir)
     return BuildResult(built, scene_path, frames_path,

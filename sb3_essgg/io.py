@@ -1,0 +1,146 @@
+"""Files the package writes and reads: atomic writes and validated, versioned ``.npz`` files.
+
+Every artifact (scenes, demonstrations, caches, checkpoints of imitation, reports, plots) is
+written through :func:`atomic_open`: a temporary file in the destination's folder whose name
+holds the process id (two writers never share one), flushed and ``fsync``-ed, then
+``os.replace``-d onto the destination. Readers see the old file or the new one, never half of
+one, and an interrupted write leaves the destination untouched (the temporary file is removed).
+
+:class:`NpzSchema` validates an ``.npz`` against its format: the file exists and unpacks, every
+field is present with the expected dtype kind and number of dimensions, ``format_version`` is
+the one this package reads, and the fields named ``finite`` hold no NaN or infinity. Errors are
+raised as the schema's own exception type and name the file, the field and what was expected.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+import zlib
+from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import IO, Any
+
+import numpy as np
+
+PathLike = str | os.PathLike
+
+
+@contextmanager
+def atomic_open(path: PathLike, mode: str = "wb", **kwargs: Any) -> Iterator[IO[Any]]:
+    """Open a temporary file beside ``path`` for writing; on a clean exit it replaces ``path``.
+
+    ``mode`` is ``"wb"`` or ``"w"`` (text: ``kwargs`` go to :func:`open`, e.g. ``newline``).
+    Missing parent folders are created. On an exception the temporary file is deleted and
+    ``path`` is left as it was.
+    """
+    if mode not in ("w", "wb"):
+        raise ValueError(f"atomic_open mode={mode!r}: expected 'w' or 'wb'")
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, mode, **kwargs) as fh:
+            yield fh
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)  # same folder, so a rename: atomic on POSIX and Windows
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def atomic_write_bytes(path: PathLike, data: bytes) -> Path:
+    """Write ``data`` to ``path`` atomically; returns ``path``."""
+    with atomic_open(path, "wb") as fh:
+        fh.write(data)
+    return Path(path)
+
+
+def atomic_write_text(path: PathLike, text: str) -> Path:
+    """Write ``text`` (UTF-8) to ``path`` atomically; returns ``path``."""
+    with atomic_open(path, "w", encoding="utf-8") as fh:
+        fh.write(text)
+    return Path(path)
+
+
+def atomic_write_json(path: PathLike, data: Any) -> Path:
+    """Write ``data`` as indented JSON to ``path`` atomically; returns ``path``."""
+    return atomic_write_text(path, json.dumps(data, indent=2) + "\n")
+
+
+def atomic_savez(path: PathLike, arrays: Mapping[str, Any], compressed: bool = True) -> Path:
+    """``np.savez[_compressed]`` of ``arrays`` to ``path`` atomically; returns ``path``."""
+    save = np.savez_compressed if compressed else np.savez
+    with atomic_open(path, "wb") as fh:
+        save(fh, **arrays)
+    return Path(path)
+
+
+def atomic_torch_save(obj: Any, path: PathLike) -> Path:
+    """``torch.save(obj)`` to ``path`` atomically; returns ``path``."""
+    import torch  # only the writers of torch files need it
+
+    with atomic_open(path, "wb") as fh:
+        torch.save(obj, fh)
+    return Path(path)
+
+
+@dataclass(frozen=True)
+class NpzSchema:
+    """The format of one kind of ``.npz`` file.
+
+    Attributes:
+        what: how errors name the file, e.g. ``"scene file"``.
+        version: the ``format_version`` this package reads (a 0-d int field every file has).
+        fields: field name → (accepted dtype kinds, e.g. ``"i"`` or ``"iu"``; ndim).
+        error: exception type raised (a ``ValueError`` subclass).
+        regenerate: how to make a valid file, appended to version errors.
+        finite: float fields that must hold no NaN / infinity.
+    """
+
+    what: str
+    version: int
+    fields: Mapping[str, tuple[str, int]]
+    error: type[ValueError] = ValueError
+    regenerate: str = ""
+    finite: tuple[str, ...] = field(default=())
+
+    def load(self, path: PathLike) -> dict[str, np.ndarray]:
+        """All arrays of the file at ``path``, validated (see the module docstring)."""
+        path = Path(path)
+        where = f"{self.what} {str(path)!r}"
+        if not path.is_file():
+            raise self.error(f"{where} does not exist")
+        try:
+            with np.load(path, allow_pickle=False) as npz:
+                arrays = {k: npz[k] for k in npz.files}
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+            raise self.error(f"{where} is truncated or corrupt ({type(exc).__name__}: {exc})"
+                             ) from exc
+        self.check(arrays, where)
+        return arrays
+
+    def check(self, arrays: Mapping[str, np.ndarray], where: str) -> None:
+        """Raise ``self.error`` naming ``where`` and the field if ``arrays`` do not fit."""
+        for key, (kinds, ndim) in {"format_version": ("i", 0), **self.fields}.items():
+            if key not in arrays:
+                raise self.error(f"{where}: missing field {key!r}")
+            a = arrays[key]
+            if a.dtype.kind not in kinds or a.ndim != ndim:
+                raise self.error(f"{where}: field {key!r} has dtype {a.dtype} and {a.ndim} "
+                                 f"dimensions, expected kind {kinds!r} with {ndim} dimensions")
+        version = int(arrays["format_version"])
+        if version != self.version:
+            hint = f"; {self.regenerate}" if self.regenerate else ""
+            raise self.error(f"{where}: field 'format_version' is {version}, this sb3_essgg "
+                             f"reads version {self.version}{hint}")
+        for key in self.finite:
+            a = arrays[key]
+            if not np.all(np.isfinite(a)):
+                bad = int(np.count_nonzero(~np.isfinite(a)))
+                raise self.error(f"{where}: field {key!r} holds {bad} NaN or infinite values, "
+                                 "expected finite numbers")

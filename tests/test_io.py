@@ -1,0 +1,85 @@
+"""sb3_essgg.io: atomic writes leave the old file on failure; npz schemas name what is wrong."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from sb3_essgg.io import (
+    NpzSchema,
+    atomic_open,
+    atomic_savez,
+    atomic_write_json,
+    atomic_write_text,
+)
+
+
+def test_interrupted_write_keeps_the_old_file_and_leaves_no_temporary(tmp_path):
+    target = tmp_path / "sub" / "report.md"
+    atomic_write_text(target, "old")
+    with pytest.raises(RuntimeError), atomic_open(target, "w") as fh:
+        fh.write("half of the new")
+        raise RuntimeError("killed mid-write")
+    assert target.read_text() == "old"
+    assert os.listdir(target.parent) == ["report.md"]
+
+
+def test_temporary_name_holds_the_pid_and_sits_beside_the_target(tmp_path):
+    target = tmp_path / "a.json"
+    with atomic_open(target, "w") as fh:
+        names = os.listdir(tmp_path)
+        assert names == [f".a.json.{os.getpid()}.tmp"]
+        fh.write("{}")
+    atomic_write_json(target, {"x": 1})
+    assert target.read_text() == '{\n  "x": 1\n}\n'
+    with pytest.raises(ValueError, match="mode='a'"):
+        with atomic_open(target, "a"):
+            pass
+
+
+class _Err(ValueError):
+    pass
+
+
+SCHEMA = NpzSchema("thing file", 2, {"values": ("f", 1), "name": ("U", 0)}, _Err,
+                   regenerate="make it again", finite=("values",))
+
+
+def _write(path, **arrays):
+    return atomic_savez(path, {"format_version": np.array(2), "values": np.zeros(3),
+                               "name": np.array("x"), **arrays})
+
+
+def test_schema_accepts_a_valid_file(tmp_path):
+    arrays = SCHEMA.load(_write(tmp_path / "ok.npz"))
+    assert arrays["values"].shape == (3,) and str(arrays["name"]) == "x"
+
+
+@pytest.mark.parametrize(("arrays", "message"), [
+    ({"values": np.array([0.0, np.nan])}, "field 'values' holds 1 NaN or infinite values"),
+    ({"values": np.zeros((2, 2))}, "field 'values' has dtype float64 and 2 dimensions"),
+    ({"format_version": np.array(1)}, "'format_version' is 1, this sb3_essgg reads version 2; "
+                                      "make it again"),
+])
+def test_schema_names_the_file_and_field(tmp_path, arrays, message):
+    path = _write(tmp_path / "bad.npz", **arrays)
+    with pytest.raises(_Err, match="thing file '.*bad.npz'") as err:
+        SCHEMA.load(path)
+    assert message in str(err.value)
+
+
+def test_schema_missing_empty_and_truncated_files(tmp_path):
+    with pytest.raises(_Err, match="does not exist"):
+        SCHEMA.load(tmp_path / "nothing.npz")
+    (tmp_path / "empty.npz").write_bytes(b"")
+    with pytest.raises(_Err, match="truncated or corrupt"):
+        SCHEMA.load(tmp_path / "empty.npz")
+    data = _write(tmp_path / "full.npz").read_bytes()
+    (tmp_path / "cut.npz").write_bytes(data[: len(data) // 2])
+    with pytest.raises(_Err, match="truncated or corrupt"):
+        SCHEMA.load(tmp_path / "cut.npz")
+    atomic_savez(tmp_path / "nofield.npz", {"format_version": np.array(2)})
+    with pytest.raises(_Err, match="missing field 'values'"):
+        SCHEMA.load(tmp_path / "nofield.npz")
