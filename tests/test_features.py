@@ -210,3 +210,9 @@ def test_sb3_ortho_init_keeps_imagenet_backbone(tmp_path):
     # ortho_init did run on the other streams: orthogonal rows have unit-ish norms.
     w = ext.vision_proj.weight.detach()
     torch.testing.assert_close(w @ w.T, 2.0 * torch.eye(w.shape[0]), atol=1e-4, rtol=1e-4)
+    assert ext.loaded_from == {"backbone": str(weights)}
+    # Protection is explicit: with keep_loaded_weights=False, apply reaches the backbone too.
+    ext.keep_loaded_weights = False
+    ext.apply(lambda m: torch.nn.init.zeros_(m.weight) if isinstance(m, torch.nn.Conv2d)
+              else None)
+    assert float(ext.backbone.conv1.weight.abs().sum()) == 0.0

@@ -16,6 +16,7 @@ from stable_baselines3.common.preprocessing import preprocess_obs
 import sb3_essgg  # noqa: F401
 from sb3_essgg.expert.generate import generate, load_demos
 from sb3_essgg.features import ESSGGExtractor
+from sb3_essgg.features.encoder_file import save_encoder
 from sb3_essgg.imitation.dataset import (
     IGNORE_INDEX,
     PadCollate,
@@ -26,7 +27,7 @@ from sb3_essgg.imitation.dataset import (
     pose_indices,
     split_by_trajectory,
 )
-from sb3_essgg.imitation.model import ImitationAgent, save_encoder
+from sb3_essgg.imitation.model import ImitationAgent
 from sb3_essgg.imitation.pretrain import pretrain
 
 # Tiny and fast: graph width 16 without HGT layers (training tests run ~80 forward passes; the

@@ -27,6 +27,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from sb3_essgg.features.encoder_file import load_pretrained_encoder
 from sb3_essgg.features.graph_encoder import GraphEncoder
 
 VISION_MODES = ("finetune", "frozen", "cached", "none")
@@ -44,25 +45,30 @@ def imagenet_normalize(images: torch.Tensor) -> torch.Tensor:
     return (images - mean) / std
 
 
-def resnet18_backbone(weights: str | os.PathLike | None = None) -> nn.Module:
-    """ResNet18 without its classification head: (B, 3, H, W) → (B, 512).
+def imagenet_weights_file(weights: str | os.PathLike | None = None) -> str | None:
+    """The ResNet18 ImageNet weights to load: ``weights`` (must exist) or torchvision's file in
+    the torch hub cache; ``None`` (with one warning) when neither exists — nothing is
+    downloaded."""
+    if weights is not None:
+        if not os.path.isfile(weights):
+            raise FileNotFoundError(f"vision_weights={str(weights)!r} does not exist")
+        return str(weights)
+    path = os.path.join(torch.hub.get_dir(), "checkpoints", RESNET18_FILE)
+    if os.path.isfile(path):
+        return path
+    warnings.warn(f"ResNet18 ImageNet weights not found at {path}; using random "
+                  "initialisation (pass vision_weights=PATH to load them)", stacklevel=3)
+    return None
 
-    ImageNet weights come from ``weights`` (a state-dict file) or torchvision's file in the
-    torch hub cache; without either, a single warning and random initialisation (nothing is
-    downloaded).
-    """
+
+def resnet18_backbone(weights_file: str | None = None) -> nn.Module:
+    """ResNet18 without its classification head, (B, 3, H, W) → (B, 512); weights from
+    ``weights_file`` (a state-dict file, see :func:`imagenet_weights_file`) or random."""
     from torchvision.models import resnet18
 
     net = resnet18(weights=None)
-    path = weights or os.path.join(torch.hub.get_dir(), "checkpoints", RESNET18_FILE)
-    if os.path.isfile(path):
-        net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
-        net.pretrained_from = str(path)  # lets the extractor protect it from SB3's ortho_init
-    elif weights is not None:
-        raise FileNotFoundError(f"vision_weights={str(weights)!r} does not exist")
-    else:
-        warnings.warn(f"ResNet18 ImageNet weights not found at {path}; using random "
-                      "initialisation (pass vision_weights=PATH to load them)", stacklevel=2)
+    if weights_file is not None:
+        net.load_state_dict(torch.load(weights_file, map_location="cpu", weights_only=True))
     net.fc = nn.Identity()
     return net
 
@@ -70,19 +76,33 @@ def resnet18_backbone(weights: str | os.PathLike | None = None) -> nn.Module:
 class ESSGGExtractor(BaseFeaturesExtractor):
     """SB3 features extractor for ``ESSGG-v0`` observations → (B, features_dim).
 
-    Args:
-        observation_space: the env's Dict space.
-        vision: ``"finetune"`` | ``"frozen"`` | ``"none"``.
-        vision_weights: optional path of ResNet18 ImageNet weights.
-        vision_dim, action_dim, graph_hidden, graph_heads, graph_layers: stream sizes.
-        pretrained_encoder: optional ``encoder.pt`` of :mod:`sb3_essgg.imitation.pretrain`
-            loaded into this extractor (strict; kwargs must match); SB3's ortho_init skips it.
+    :param observation_space: the env's Dict space (``lssg_*``, ``gssg_*``, ``last_action``,
+        ``pose``, and ``rgb`` or ``rgb_features`` when vision is used).
+    :param vision: the image stream: ``"finetune"`` (ResNet18 trained end to end; thesis),
+        ``"frozen"`` (backbone fixed, BatchNorm in eval mode), ``"cached"`` (frozen features
+        served per pose by ``CachedVisionWrapper``; only the projection is learned) or
+        ``"none"`` (no image stream).
+    :param vision_weights: file of ResNet18 ImageNet weights; default: torchvision's file in
+        the torch cache if present, else random initialisation with a warning.
+    :param vision_dim: width of the image projection (thesis 512).
+    :param action_dim: width of the last-action embedding (thesis 32).
+    :param graph_hidden: HGT width of each graph encoder; each graph gives 2·graph_hidden
+        (node and edge pooling; thesis 256 → 512 per graph).
+    :param graph_heads: HGT attention heads (4; the thesis does not give it).
+    :param graph_layers: HGT layers per graph encoder (2; the thesis does not give it).
+    :param pretrained_encoder: an ``encoder.pt`` (:mod:`sb3_essgg.features.encoder_file`)
+        loaded into this extractor (strict: the architecture kwargs must match).
+    :param keep_loaded_weights: while True, :meth:`apply` (which SB3's ``ortho_init`` uses to
+        re-initialise the extractor) skips the modules whose weights were loaded from a file
+        (the whole extractor with ``pretrained_encoder``, the backbone with ImageNet weights;
+        see :attr:`loaded_from`). False: ``apply`` reaches every module, as in torch.
     """
 
     def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",
                  vision_weights: str | None = None, vision_dim: int = 512,
                  action_dim: int = 32, graph_hidden: int = 256, graph_heads: int = 4,
-                 graph_layers: int = 2, pretrained_encoder: str | None = None) -> None:
+                 graph_layers: int = 2, pretrained_encoder: str | None = None,
+                 keep_loaded_weights: bool = True) -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
         needs = "rgb_features" if vision == "cached" else "rgb"
@@ -95,8 +115,14 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         dim = action_dim + 2 * 2 * graph_hidden + (vision_dim if vision != "none" else 0)
         super().__init__(observation_space, features_dim=dim)
         self.vision = vision
+        self.keep_loaded_weights = bool(keep_loaded_weights)
+        #: submodule name ("" = the whole extractor) → the file its weights were loaded from.
+        self.loaded_from: dict[str, str] = {}
         if vision in ("finetune", "frozen"):
-            self.backbone = resnet18_backbone(vision_weights)
+            weights_file = imagenet_weights_file(vision_weights)
+            self.backbone = resnet18_backbone(weights_file)
+            if weights_file is not None:
+                self.loaded_from["backbone"] = weights_file
             if vision == "frozen":
                 self.backbone.requires_grad_(False)
         if vision != "none":
@@ -104,31 +130,25 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         self.action_embedding = nn.Linear(n_actions, action_dim, bias=False)
         self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
         self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
-        # --- imitation warm start (issue 5.3): load an ``encoder.pt`` of imitation.pretrain ---
         self.pretrained_encoder = pretrained_encoder
-        if pretrained_encoder is not None:
-            from sb3_essgg.imitation.model import load_pretrained_encoder  # lazy: no cycle
-
+        if pretrained_encoder is not None:  # imitation warm start (thesis 6.4.2)
             load_pretrained_encoder(self, pretrained_encoder, dict(
                 vision=vision, vision_dim=vision_dim, action_dim=action_dim,
                 graph_hidden=graph_hidden, graph_heads=graph_heads, graph_layers=graph_layers))
+            self.loaded_from = {"": str(pretrained_encoder)}
 
     def apply(self, fn: Callable[[nn.Module], None]) -> ESSGGExtractor:
-        # SB3's ortho_init calls features_extractor.apply(partial(init_weights, gain)) after
-        # building the extractor, which would overwrite loaded weights: a pretrained encoder
-        # keeps all of them, ImageNet weights keep the backbone (all other fns run as usual).
-        name = getattr(getattr(fn, "func", fn), "__name__", "")
-        if name == "init_weights":
-            if self.pretrained_encoder is not None:
-                return self
-            backbone = getattr(self, "backbone", None)
-            if getattr(backbone, "pretrained_from", None):
-                for child in self.children():
-                    if child is not backbone:
-                        child.apply(fn)
-                return self
-        return super().apply(fn)
-        # --- end of imitation warm start ---
+        """``nn.Module.apply``, except that modules in :attr:`loaded_from` are skipped while
+        ``keep_loaded_weights`` is on (SB3's ortho_init would overwrite loaded weights)."""
+        if not self.keep_loaded_weights or not self.loaded_from:
+            return super().apply(fn)
+        if "" in self.loaded_from:
+            return self
+        for name, child in self.named_children():
+            if name not in self.loaded_from:
+                child.apply(fn)
+        fn(self)
+        return self
 
     def train(self, mode: bool = True) -> ESSGGExtractor:
         super().train(mode)

@@ -24,7 +24,11 @@ import torch
 from gymnasium import spaces
 from tqdm import tqdm
 
-from sb3_essgg.features.extractor import RESNET18_FILE, imagenet_normalize, resnet18_backbone
+from sb3_essgg.features.extractor import (
+    imagenet_normalize,
+    imagenet_weights_file,
+    resnet18_backbone,
+)
 from sb3_essgg.io import atomic_open
 from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
 from sb3_essgg.scenes.scene import Scene
@@ -61,8 +65,8 @@ class VisionFeatureCache:
                  seed: int = 0) -> None:
         self.camera, self.batch_size, self.seed = camera, int(batch_size), int(seed)
         self.cache_dir = Path(cache_dir) if cache_dir else default_cache_dir()
-        hub = os.path.join(torch.hub.get_dir(), "checkpoints", RESNET18_FILE)
-        self.weights = vision_weights or (hub if os.path.isfile(hub) else None)
+        # Resolved (and warned about when missing) before any build starts.
+        self.weights = imagenet_weights_file(vision_weights)
         self._weights_tag = (f"sha256:{_file_digest(self.weights)}" if self.weights
                              else f"random-init:{self.seed}")
         self._backbone: torch.nn.Module | None = None

@@ -14,8 +14,8 @@ it validates; the best validation top-1 accuracy (ties: lower loss) is checkpoin
 ``--patience`` epochs without improvement stop training. Files in ``--out`` (all written
 atomically: temporary file, then ``os.replace``):
 
-* ``encoder.pt`` — the best epoch's extractor (see :func:`~sb3_essgg.imitation.model.save_encoder`),
-  for ``ESSGGExtractor(pretrained_encoder=…)``; the LSTM and head are discarded (thesis);
+* ``encoder.pt`` — the best epoch's extractor (:mod:`sb3_essgg.features.encoder_file`), for
+  ``ESSGGExtractor(pretrained_encoder=…)``; the LSTM and head are discarded (thesis);
 * ``best.pt`` — the whole best agent; ``state.pt`` — resumable state after the last epoch;
 * ``metrics.json`` — per-epoch train/val loss and top-1 accuracy, the split and the weights.
 """
@@ -36,6 +36,7 @@ from tqdm import tqdm
 
 from sb3_essgg.envs.essgg_env import N_ACTIONS
 from sb3_essgg.expert.generate import load_demos
+from sb3_essgg.features.encoder_file import save_encoder
 from sb3_essgg.features.extractor import VISION_MODES
 from sb3_essgg.imitation.dataset import (
     PadCollate,
@@ -46,7 +47,7 @@ from sb3_essgg.imitation.dataset import (
     observation_space_for,
     split_by_trajectory,
 )
-from sb3_essgg.imitation.model import ImitationAgent, save_encoder
+from sb3_essgg.imitation.model import ImitationAgent
 from sb3_essgg.io import atomic_torch_save, atomic_write_json
 
 GRAD_CLIP = 0.5  # thesis Table 8
