@@ -62,13 +62,13 @@ def main() -> None:
     results["graph_only"] = {"steps_per_s": args.steps / dt}
 
     env = gym.make("ESSGG-v0", scenes=args.scenes, image_size=args.image_size)
-    essgg_env._RENDER_CACHE.clear()
+    essgg_env.shared_render_cache().clear()
     dt, _ = _drive(env, actions, args.seed)
     results["render_cold"] = {"steps_per_s": args.steps / dt,
-                              "renders": essgg_env._RENDER_CACHE.misses}
+                              "renders": essgg_env.shared_render_cache().misses}
     dt, _ = _drive(env, actions, args.seed)
     results["render_warm"] = {"steps_per_s": args.steps / dt,
-                              "cache_mb": essgg_env._RENDER_CACHE.nbytes / 2**20}
+                              "cache_mb": essgg_env.shared_render_cache().nbytes / 2**20}
 
     # The limit: one dict lookup (and the copy an env must hand out) per step.
     obs, _ = env.reset(seed=args.seed)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import sb3_essgg  # noqa: F401
-from sb3_essgg.envs.essgg_env import START_ACTION, encode_action
+from sb3_essgg.envs.motion import START_ACTION, encode_action
 from sb3_essgg.expert.expert import ExpertAgent
 from sb3_essgg.expert.generate import (
     DemoFormatError,

@@ -163,12 +163,9 @@ def test_observations_are_snapshots():
     assert obs2["gssg_node_mask"].sum() >= keep1["gssg_node_mask"].sum()
 
 
-def test_lssg_cache_is_bounded_and_changes_nothing(monkeypatch):
-    from sb3_essgg.envs import essgg_env
-
+def test_lssg_cache_is_bounded_and_changes_nothing():
     def walk(cap: int) -> tuple[list[dict], int]:
-        monkeypatch.setattr(essgg_env, "LSSG_CACHE_POSES", cap)
-        env = make(max_steps=200)
+        env = make(max_steps=200, lssg_cache_poses=cap)
         obs, _ = env.reset(seed=5)
         rng, out, peak = np.random.default_rng(5), [], 0
         for _ in range(60):

@@ -27,7 +27,7 @@ def test_recorded_visible_objects_appear_in_render():
     pose_fractions = []
     for name in ("FloorPlan1", "FloorPlan4", "FloorPlan14"):
         s = load_scene(name)
-        lo, hi = s.aabb_center - s.aabb_size / 2, s.aabb_center + s.aabb_size / 2
+        lo, hi = s.aabb_min, s.aabb_max
         poses = [p for p in rng.permutation(s.n_poses) if len(s.visible(p)[0])][:15]
         for p in poses:
             x, z, h = s.pose(p)

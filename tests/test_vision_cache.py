@@ -30,7 +30,7 @@ def test_features_are_the_frozen_backbone_of_the_render(tmp_path):
     assert env.observation_space.contains(obs)
     base = env.unwrapped
     scene, pose = base.scene, base.pose_index
-    lo, hi = scene.aabb_center - scene.aabb_size / 2, scene.aabb_center + scene.aabb_size / 2
+    lo, hi = scene.aabb_min, scene.aabb_max
     img, _ = render_view(lo, hi, scene.object_types, *scene.pose(pose), base.camera)
     x = torch.from_numpy(img).permute(2, 0, 1)[None].float() / 255
     with torch.no_grad():

@@ -1,6 +1,9 @@
-"""Gymnasium environments: ``ESSGG-v0`` and its GSSG / observation machinery."""
+"""Gymnasium environments: ``ESSGG-v0`` (:class:`ESSGGEnv`) and its GSSG / observation
+machinery."""
 
+from sb3_essgg.envs.essgg_env import ESSGGEnv
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfig
-from sb3_essgg.envs.observation import GraphLayout, decode_graph
+from sb3_essgg.envs.observation import GraphLayout, LSSGCache, decode_graph
 
-__all__ = ["VISIBILITY_MODES", "GraphLayout", "GraphState", "RewardConfig", "decode_graph"]
+__all__ = ["VISIBILITY_MODES", "ESSGGEnv", "GraphLayout", "GraphState", "LSSGCache",
+           "RewardConfig", "decode_graph"]

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
+import numbers
 import os
-from collections import OrderedDict
 from collections.abc import Sequence
+from functools import lru_cache
 from typing import Any
 
 import gymnasium as gym
@@ -12,80 +14,131 @@ import numpy as np
 from gymnasium import spaces
 
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfig
-from sb3_essgg.envs.motion import MOVES, ROTATIONS, next_pose
-from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout
+from sb3_essgg.envs.motion import (
+    MOVES,
+    N_ACTIONS,
+    ROTATIONS,
+    START_ACTION,
+    encode_action,
+    next_pose,
+)
+from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout, LSSGCache
 from sb3_essgg.scenes.catalog import resolve_scenes
 from sb3_essgg.scenes.drawing.render import CameraConfig, RenderCache, render_view
 from sb3_essgg.scenes.scene import N_HEADINGS, Scene
 
-N_ACTIONS = len(MOVES) * len(ROTATIONS)
-#: ``last_action`` value before the first step.
-START_ACTION = N_ACTIONS
-
-#: LSSG observations kept per env (least recently used dropped first).
-LSSG_CACHE_POSES = 2048
-#: One render cache per process, shared by all envs in it (renders depend only on the pose).
-_RENDER_CACHE = RenderCache(max_bytes=int(os.environ.get("ESSGG_RENDER_CACHE_MB", "1536")) << 20)
+__all__ = ["N_ACTIONS", "START_ACTION", "ESSGGEnv", "encode_action", "shared_render_cache"]
 
 
-def encode_action(move: int, rotate: int) -> int:
-    """Flat index ``move * 3 + rotate`` used by ``last_action`` (Stop = 0)."""
-    return int(move) * len(ROTATIONS) + int(rotate)
+@lru_cache(maxsize=1)
+def shared_render_cache() -> RenderCache:
+    """The process-wide render cache every env uses unless given its own (renders depend only
+    on the pose): an LRU of ``ESSGG_RENDER_CACHE_MB`` MB (default 1536), created on first use."""
+    return RenderCache(max_bytes=int(os.environ.get("ESSGG_RENDER_CACHE_MB", "1536")) << 20)
 
 
 class ESSGGEnv(gym.Env):
     """Embodied Semantic Scene Graph Generation on pre-recorded AI2-THOR kitchens.
 
-    The agent stands on a 0.25 m grid facing one of four headings (AI2-THOR yaw: 0° looks along
-    +z, 90° along +x). Each step it moves, then rotates; it sees the objects AI2-THOR recorded as
-    visible from its pose, with soft visibility ``v`` (thesis eq. 13–14), and folds that local
-    scene graph (LSSG) into its global scene graph (GSSG) by eq. 15 (see
-    :mod:`sb3_essgg.envs.graph_state`). An episode ends when it chooses Stop or after
-    ``max_steps``.
+    ## Description
 
-    **Action space** ``MultiDiscrete([5, 3])``: ``(move, rotate)`` with move ∈ {0 Pass,
-    1 MoveAhead, 2 MoveBack, 3 MoveLeft, 4 MoveRight} (0.25 m, relative to the heading; left and
-    right strafe) and rotate ∈ {0 Pass, 1 RotateLeft, 2 RotateRight} (±90°). The move is applied
-    first. ``(0, 0)`` is Stop and terminates the episode. A move onto a cell that is not reachable
+    The agent stands on a 0.25 m grid of a kitchen facing one of four headings (AI2-THOR yaw:
+    0° looks along +z, 90° along +x). Each step it moves, then rotates; it sees the objects
+    AI2-THOR recorded as visible from its new pose, with soft visibility ``v`` (thesis eq.
+    13–14), and folds that local scene graph (LSSG) into its global scene graph (GSSG) by eq. 15
+    (:mod:`sb3_essgg.envs.graph_state`). The task: a complete GSSG in few steps.
+
+    ## Action Space
+
+    ``MultiDiscrete([5, 3])``: ``(move, rotate)``.
+
+    * move 0 … 4: Pass, MoveAhead, MoveBack, MoveLeft, MoveRight (0.25 m relative to the
+      heading; left / right strafe);
+    * rotate 0 … 2: Pass, RotateLeft, RotateRight (±90°).
+
+    The move is applied first. ``(0, 0)`` is **Stop**. A move onto a cell that is not reachable
     leaves the agent in place (``info["move_success"] = False``); rotations always succeed.
+    Anything but two integers in range raises ``ValueError``.
 
-    **Observation space** ``Dict`` (``N`` = ``max_nodes``, ``E`` = ``max_edges``, ``H×W`` =
-    ``image_size``):
+    ## Observation Space
 
-    * ``rgb`` — uint8 (3, H, W) ∈ [0, 255]: schematic egocentric render of the objects' boxes
-      (camera ``camera_height`` m above the floor, ``fov_deg`` field of view, horizon 0). Only
-      when ``observe_rgb=True``.
-    * ``depth`` — float32 (1, H, W) ∈ [0, 20] m along the optical axis. Only with
-      ``observe_depth=True``.
-    * ``lssg_*`` / ``gssg_*`` — the LSSG of the current view and the GSSG, six padded arrays each
-      (``node_types`` int64 (N,), ``node_features`` float32 (N, 4) = x, y, z in m and
-      visibility ∈ [0, 1], ``node_mask`` int8 (N,), ``edge_index`` int64 (2, E) of node slots,
-      ``edge_types`` int64 (E,), ``edge_mask`` int8 (E,)); see :mod:`sb3_essgg.envs.observation`.
-    * ``last_action`` — Discrete(16): ``move * 3 + rotate`` of the previous step, 15 at reset.
-    * ``pose`` — float32 (4,): x, z (m), sin and cos of the heading.
+    ``Dict`` (``N`` = ``max_nodes``, ``E`` = ``max_edges``, ``H×W`` = ``image_size``):
+
+    * ``rgb`` — Box uint8 (3, H, W) ∈ [0, 255]: schematic egocentric render of the objects'
+      boxes (``camera_height`` m above the floor, ``fov_deg``, horizon 0); only with
+      ``observe_rgb``.
+    * ``depth`` — Box float32 (1, H, W) ∈ [0, 20] m along the optical axis; only with
+      ``observe_depth``.
+    * ``lssg_*`` / ``gssg_*`` — the padded LSSG of the current view and the GSSG, six Boxes each
+      (:mod:`sb3_essgg.envs.observation`): ``node_types`` int64 (N,), ``node_features``
+      float32 (N, 4) = x, y, z (m) and visibility ∈ [0, 1] (v in the LSSG, V in the GSSG),
+      ``node_mask`` int8 (N,), ``edge_index`` int64 (2, E), ``edge_types`` int64 (E,),
+      ``edge_mask`` int8 (E,).
+    * ``last_action`` — Discrete(16): ``move * 3 + rotate`` of the previous step; 15 at reset.
+    * ``pose`` — Box float32 (4,): x, z (m), sin and cos of the heading.
 
     Every returned observation is a fresh snapshot: later steps never modify it.
 
-    **Reward** ``r_t = S_t − S_{t−1}`` with ``S_t = λ_node(R_node + λ_p P_node) + R_edge + λ_p
-    + λ_d·diversity_t − ρ·t`` (eq. 17–19); ``S_0`` includes the view at the reset pose, which is
-    not rewarded. Every step, Stop included, observes the pose it ends in.
+    ## Rewards
 
-    **Info** each step: ``node_recall``, ``edge_recall``, ``steps``, ``move_success``, ``scene``,
-    ``pose`` (x, z, heading°); when the episode ends also ``episode_metrics`` (see
-    :meth:`episode_metrics`).
+    ``r_t = S_t − S_{t−1}`` with ``S_t = λ_node(R_node + λ_p P_node) + R_edge + λ_p·1 +
+    λ_d·diversity_t − ρ·t`` (eq. 17–19): R_node / R_edge the fractions of the scene's GT objects
+    seen (V ≥ ``seen_threshold``) and GT relations found, P_node the mean V over GSSG nodes,
+    diversity the number of distinct (object, pose) pairs observed, ρ = ``step_penalty``.
+    Every step, Stop included, observes the pose it ends in.
 
-    Args:
-        scenes: split name (``"train"``, ``"test"``, ``"all"``), scene name, ``.scene.npz``
-            path, or a list of names/paths.
-        max_steps: step cap (truncation), thesis 40.
-        step_penalty: ρ in eq. 19.
-        visibility_update: ``"every_step"`` | ``"once_per_pose"`` | ``"once_per_position"``.
-        scene_sampling: ``"random"`` (uniform per episode) or ``"cycle"`` (each scene once per
-            round, shuffled per round: the thesis's macro-episodes).
-        image_size: render size in pixels (square int or (H, W)), thesis 224.
-        observe_rgb / observe_depth: include the ``rgb`` / ``depth`` keys.
-        max_nodes / max_edges: graph capacities (defaults fit all shipped scenes).
-        render_mode: ``None`` or ``"rgb_array"`` (egocentric (H, W, 3) image).
+    ## Starting State
+
+    The scene is drawn by ``scene_sampling`` and the pose uniformly among the scene's reachable
+    poses, reproducibly from the seed; ``reset(options={"scene": name, "pose": (x, z,
+    heading_deg)})`` fixes either. The view at the start pose is integrated into ``S_0``
+    (not rewarded).
+
+    ## Episode End
+
+    * **Termination**: the agent chooses Stop ``(0, 0)``.
+    * **Truncation**: ``max_steps`` steps were taken without Stop (thesis 40).
+
+    ## Info
+
+    Each step: ``node_recall``, ``edge_recall``, ``steps``, ``move_success``, ``scene``,
+    ``pose`` (x, z, heading°); at the episode's end also ``episode_metrics``
+    (:meth:`episode_metrics`).
+
+    ## Arguments
+
+    :param scenes: the kitchens: a split name (``"train"`` FloorPlan1–5, 7, 9–12; ``"test"``
+        FloorPlan13–15; ``"all"``), a scene name, a ``.scene.npz`` path, or a list of these.
+        Default ``"train"`` (thesis 7.2).
+    :param max_steps: step cap, after which the episode is truncated (thesis 40).
+    :param step_penalty: ρ of eq. 19, subtracted per step (thesis Table 2: 0.014 for A2C-LSTM).
+    :param visibility_update: when eq. 15 credits a known object again: ``"every_step"``
+        (thesis; repeated views count, the spin loophole of 7.5), ``"once_per_pose"``, or
+        ``"once_per_position"`` (strict: once per object and grid position).
+    :param scene_sampling: ``"random"`` (a scene drawn uniformly per episode) or ``"cycle"``
+        (each scene once per round, shuffled per round: the thesis's macro-episodes).
+    :param image_size: render size in pixels, an int (square) or (H, W) (thesis 224).
+    :param observe_rgb: include the ``rgb`` render (needed by ``vision`` other than
+        ``"none"``/``"cached"``).
+    :param observe_depth: include the ``depth`` image.
+    :param fov_deg: horizontal field of view of the render in degrees (AI2-THOR's 90).
+    :param camera_height: camera height above the floor in metres (1.5).
+    :param max_nodes: node capacity N of the padded graphs (96 fits every shipped kitchen).
+    :param max_edges: edge capacity E of the padded graphs (192 fits every shipped kitchen).
+    :param alpha: α of eq. 15, the weight of a repeated observation (0.9), in [0, 1].
+    :param seen_threshold: V at which an object counts as seen (0.8, thesis 6.3.2), in (0, 1].
+    :param lambda_node: λ_node of eq. 18, the weight of the node terms (0.1).
+    :param lambda_p: λ_p of eq. 18, the weight of the precision terms (0.5).
+    :param lambda_d: λ_d of eq. 19, the weight of the diversity count (0.001).
+    :param render_mode: ``None`` or ``"rgb_array"`` (:meth:`render` returns the (H, W, 3) view).
+    :param render_cache: where renders are cached; default the process-wide
+        :func:`shared_render_cache`.
+    :param lssg_cache_poses: how many encoded LSSGs this env keeps (least recently used are
+        dropped; ≈ 7 KB each).
+
+    ## Version History
+
+    * v0: the thesis environment on the 13 recorded kitchens (scene format 1).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -97,7 +150,11 @@ class ESSGGEnv(gym.Env):
                  fov_deg: float = 90.0, camera_height: float = 1.5,
                  max_nodes: int = 96, max_edges: int = 192, alpha: float = 0.9,
                  seen_threshold: float = 0.8, lambda_node: float = 0.1, lambda_p: float = 0.5,
-                 lambda_d: float = 0.001, render_mode: str | None = None) -> None:
+                 lambda_d: float = 0.001, render_mode: str | None = None,
+                 render_cache: RenderCache | None = None, lssg_cache_poses: int = 2048) -> None:
+        _check_numbers(step_penalty=step_penalty, alpha=alpha, seen_threshold=seen_threshold,
+                       lambda_node=lambda_node, lambda_p=lambda_p, lambda_d=lambda_d,
+                       fov_deg=fov_deg, camera_height=camera_height)
         if visibility_update not in VISIBILITY_MODES:
             raise ValueError(
                 f"visibility_update={visibility_update!r}: expected one of {VISIBILITY_MODES}"
@@ -138,13 +195,8 @@ class ESSGGEnv(gym.Env):
             np.array([POSITION_LIMIT, POSITION_LIMIT, 1, 1], np.float32), dtype=np.float32,
         )
         self.observation_space = spaces.Dict(obs_spaces)
-        # Per-scene caches of pose-only data (read-only, shared by every episode).
-        self._pose_edges: dict[str, dict[int, np.ndarray]] = {s.name: {} for s in self.scenes}
-        # LSSG arrays per (scene, pose), least recently used first; ≈ 7 KB a pose, bounded
-        # because 20 envs visiting all 8,096 poses would otherwise hold ≈ 1 GB.
-        self._lssg: OrderedDict[tuple[str, int], dict[str, np.ndarray]] = OrderedDict()
-        self._boxes = {s.name: (s.aabb_center - s.aabb_size / 2, s.aabb_center + s.aabb_size / 2)
-                       for s in self.scenes}
+        self._lssg = LSSGCache(lssg_cache_poses)
+        self._render_cache = render_cache if render_cache is not None else shared_render_cache()
         self._cycle: list[int] = []
         self.scene: Scene = self.scenes[0]
         self.state: GraphState | None = None
@@ -178,8 +230,7 @@ class ESSGGEnv(gym.Env):
         self._pose_index = pose_index
         p, self._heading = divmod(pose_index, N_HEADINGS)
         self._cell = self.scene.cell(*self.scene.grid_xz[p])
-        self.state = GraphState(self.scene, self.reward_config, self.visibility_update,
-                                self._pose_edges[self.scene.name])
+        self.state = GraphState(self.scene, self.reward_config, self.visibility_update)
         self.state.integrate(pose_index)
         self._score = self.state.score()
         self._last_action = START_ACTION
@@ -248,10 +299,10 @@ class ESSGGEnv(gym.Env):
         """Floor plan with objects (seen in green) and this episode's path; PNG if ``path``."""
         from sb3_essgg.scenes.drawing.top_down import top_down
 
-        lo, hi = self._boxes[self.scene.name]
-        return top_down(lo, hi, self.scene.object_types, self.scene.grid_xz, self.trajectory,
-                        seen=self.state.seen_mask(), path=path,
-                        title=title or f"{self.scene.name}  recall {self.state.node_recall:.2f}")
+        scene = self.scene
+        return top_down(scene.aabb_min, scene.aabb_max, scene.object_types, scene.grid_xz,
+                        self.trajectory, seen=self.state.seen_mask(), path=path,
+                        title=title or f"{scene.name}  recall {self.state.node_recall:.2f}")
 
     # -- internals ----------------------------------------------------------------------------
     def _draw_scene(self) -> Scene:
@@ -283,29 +334,24 @@ class ESSGGEnv(gym.Env):
 
         def draw() -> tuple[np.ndarray, np.ndarray]:
             x, z, heading = scene.pose(pose)
-            lo, hi = self._boxes[scene.name]
-            rgb, depth = render_view(lo, hi, scene.object_types, x, z, heading, self.camera)
+            rgb, depth = render_view(scene.aabb_min, scene.aabb_max, scene.object_types, x, z,
+                                     heading, self.camera)
             rgb = np.ascontiguousarray(rgb.transpose(2, 0, 1))
             return rgb, (depth[None] if keep_depth else np.zeros(0, np.float32))
 
         key = (scene.source or scene.name, pose, self.camera, keep_depth)
-        return _RENDER_CACHE.get_or_render(key, draw)
+        return self._render_cache.get_or_render(key, draw)
 
     def _lssg_arrays(self) -> dict[str, np.ndarray]:
-        key = (self.scene.name, self._pose_index)
-        cached = self._lssg.get(key)
-        if cached is None:
-            objs, vals = self.scene.visible(self._pose_index)
-            slot_of = np.zeros(self.scene.n_objects, dtype=np.int64)
+        scene, pose = self.scene, self._pose_index
+
+        def encode() -> dict[str, np.ndarray]:
+            objs, vals = scene.visible(pose)
+            slot_of = np.zeros(scene.n_objects, dtype=np.int64)
             slot_of[objs] = np.arange(len(objs))
-            cached = self.layout.encode("lssg", self.scene, objs, vals,
-                                        self.state.lssg_edges(self._pose_index), slot_of)
-            self._lssg[key] = cached
-            if len(self._lssg) > LSSG_CACHE_POSES:
-                self._lssg.popitem(last=False)
-        else:
-            self._lssg.move_to_end(key)
-        return cached
+            return self.layout.encode("lssg", scene, objs, vals, scene.pose_edges(pose), slot_of)
+
+        return self._lssg.get((scene.name, pose), encode)
 
     def _observation(self) -> dict[str, np.ndarray]:
         st = self.state
@@ -336,3 +382,15 @@ class ESSGGEnv(gym.Env):
             "scene": self.scene.name,
             "pose": self.scene.pose(self._pose_index),
         }
+
+
+def _check_numbers(**values: float) -> None:
+    """Reject NaN / infinite weights and out-of-range probabilities, naming the argument."""
+    for name, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) \
+                or not math.isfinite(value):
+            raise ValueError(f"{name}={value!r}: expected a finite number")
+    if not 0.0 <= values["alpha"] <= 1.0:
+        raise ValueError(f"alpha={values['alpha']!r}: expected a weight in [0, 1] (eq. 15)")
+    if not 0.0 < values["seen_threshold"] <= 1.0:
+        raise ValueError(f"seen_threshold={values['seen_threshold']!r}: expected (0, 1]")

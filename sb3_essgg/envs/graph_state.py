@@ -56,8 +56,7 @@ class GraphState:
     """
 
     def __init__(self, scene: Scene, config: RewardConfig = RewardConfig(),
-                 visibility_update: str = "every_step",
-                 pose_edges: dict[int, np.ndarray] | None = None) -> None:
+                 visibility_update: str = "every_step") -> None:
         if visibility_update not in VISIBILITY_MODES:
             raise ValueError(
                 f"visibility_update={visibility_update!r}: expected one of {VISIBILITY_MODES}"
@@ -78,23 +77,8 @@ class GraphState:
         self.diversity = 0
         self.n_seen = 0
         self.t = 0
-        # Shared, read-only cache of "relations with both ends visible" per pose.
-        self._pose_edges = pose_edges if pose_edges is not None else {}
 
     # -- integration ---------------------------------------------------------------------------
-    def lssg_edges(self, pose_index: int) -> np.ndarray:
-        """Scene edge indices whose two ends are both visible from the pose, (K,) int64."""
-        cached = self._pose_edges.get(pose_index)
-        if cached is None:
-            objs, _ = self.scene.visible(pose_index)
-            vis = np.zeros(self.scene.n_objects, dtype=bool)
-            vis[objs] = True
-            ends = self.scene.edges
-            cached = np.flatnonzero(vis[ends[:, 0]] & vis[ends[:, 1]])
-            cached.setflags(write=False)
-            self._pose_edges[pose_index] = cached
-        return cached
-
     def integrate(self, pose_index: int) -> None:
         """Fold the view from a pose into the GSSG (see the module docstring for the rules)."""
         objs, vals = self.scene.visible(pose_index)
@@ -123,7 +107,7 @@ class GraphState:
             self.known[fresh] = True
             self.slot[fresh] = np.arange(len(self.node_order), len(self.node_order) + len(fresh))
             self.node_order.extend(fresh.tolist())
-        edges = self.lssg_edges(pose_index)
+        edges = self.scene.pose_edges(pose_index)
         new_edges = edges[~self.edge_known[edges]]
         if len(new_edges):
             self.edge_known[new_edges] = True
@@ -164,7 +148,7 @@ class GraphState:
         return self.V >= self.config.seen_threshold
 
     def copy(self) -> GraphState:
-        """An independent copy (shares only the scene and the read-only pose cache)."""
+        """An independent copy (shares only the read-only scene)."""
         new = _copy.copy(self)
         for name in ("V", "known", "slot", "edge_known", "visited_poses"):
             setattr(new, name, getattr(self, name).copy())

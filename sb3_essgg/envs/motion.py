@@ -1,4 +1,5 @@
-"""The agent's motion rule on a scene's reachable grid, shared by the env and the expert.
+"""The agent's motion rule on a scene's reachable grid, shared by the env and the expert, and
+the flat encoding of the (move, rotate) actions.
 
 Cells are integer grid coordinates ``(round(x / 0.25), round(z / 0.25))``; headings are indices
 ``k`` (``90·k`` degrees, AI2-THOR yaw: 0 looks along +z, 90 along +x).
@@ -15,6 +16,22 @@ AHEAD = ((0, 1), (1, 0), (0, -1), (-1, 0))
 # Heading-index offset whose "ahead" is the move's direction (Ahead, Back, Left, Right).
 MOVE_OFFSET = {1: 0, 2: 2, 3: 3, 4: 1}
 ROTATE_DELTA = (0, -1, 1)
+#: Flat actions ``move * 3 + rotate`` (0 = Stop), as in the ``last_action`` observation.
+N_ACTIONS = len(MOVES) * len(ROTATIONS)
+#: ``last_action`` value before the first step of an episode.
+START_ACTION = N_ACTIONS
+
+
+def encode_action(move: int, rotate: int) -> int:
+    """Flat index ``move * 3 + rotate`` of a (move, rotate) pair (Stop = 0)."""
+    return int(move) * len(ROTATIONS) + int(rotate)
+
+
+def decode_action(flat: int) -> tuple[int, int]:
+    """(move, rotate) of a flat index ``move * 3 + rotate`` in [0, 15)."""
+    if not 0 <= int(flat) < N_ACTIONS:
+        raise ValueError(f"flat action {flat!r}: expected an integer in [0, {N_ACTIONS})")
+    return divmod(int(flat), len(ROTATIONS))
 
 
 def next_pose(scene: Scene, cell: tuple[int, int], heading: int, move: int, rotate: int

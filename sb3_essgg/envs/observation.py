@@ -21,6 +21,8 @@ current view in the LSSG and the aggregated ``V`` (eq. 15) in the GSSG.
 
 from __future__ import annotations
 
+from collections import OrderedDict
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,6 +103,36 @@ class GraphLayout:
             f"{prefix}_edge_types": etype,
             f"{prefix}_edge_mask": emask,
         }
+
+
+class LSSGCache:
+    """Least-recently-used store of encoded LSSG arrays per pose.
+
+    The LSSG of a pose never changes, so an env encodes it once per pose it visits. Bounded:
+    one entry is ≈ 7 KB, and 20 envs visiting all 8,096 poses of the kitchens would otherwise
+    hold ≈ 1 GB. Entries are shared: callers must copy before handing them out.
+    """
+
+    def __init__(self, max_poses: int = 2048) -> None:
+        if int(max_poses) < 1:
+            raise ValueError(f"lssg_cache_poses={max_poses!r}: expected a positive integer")
+        self.max_poses = int(max_poses)
+        self._store: OrderedDict[Hashable, dict[str, np.ndarray]] = OrderedDict()
+
+    def __len__(self) -> int:
+        return len(self._store)
+
+    def get(self, key: Hashable, encode: Callable[[], dict[str, np.ndarray]]
+            ) -> dict[str, np.ndarray]:
+        """The arrays stored for ``key`` (e.g. ``(scene, pose)``), ``encode()``-d on a miss."""
+        arrays = self._store.get(key)
+        if arrays is None:
+            arrays = self._store[key] = encode()
+            if len(self._store) > self.max_poses:
+                self._store.popitem(last=False)
+        else:
+            self._store.move_to_end(key)
+        return arrays
 
 
 def decode_graph(obs: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:

@@ -86,7 +86,7 @@ class VisionFeatureCache:
 
     @torch.no_grad()
     def _compute(self, scene: Scene) -> np.ndarray:
-        lo, hi = scene.aabb_center - scene.aabb_size / 2, scene.aabb_center + scene.aabb_size / 2
+        lo, hi = scene.aabb_min, scene.aabb_max
         out = np.empty((scene.n_poses, FEATURE_DIM), dtype=np.float32)
         model = self._model()
         for start in tqdm(range(0, scene.n_poses, self.batch_size), unit="batch",

@@ -27,7 +27,8 @@ from stable_baselines3.common.preprocessing import preprocess_obs
 from torch.nn.utils.rnn import pad_sequence
 from torch.utils.data import Dataset
 
-from sb3_essgg.envs.essgg_env import N_ACTIONS, ESSGGEnv, encode_action
+from sb3_essgg.envs.essgg_env import ESSGGEnv
+from sb3_essgg.envs.motion import N_ACTIONS, encode_action
 from sb3_essgg.features.extractor import GRAPH_KEYS, VISION_MODES
 from sb3_essgg.features.vision_cache import FEATURE_DIM, VisionFeatureCache
 from sb3_essgg.scenes.scene import N_HEADINGS, Scene

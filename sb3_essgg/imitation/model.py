@@ -14,7 +14,7 @@ from gymnasium import spaces
 from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
-from sb3_essgg.envs.essgg_env import N_ACTIONS
+from sb3_essgg.envs.motion import N_ACTIONS
 from sb3_essgg.features.extractor import ESSGGExtractor
 
 

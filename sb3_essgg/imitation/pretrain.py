@@ -34,7 +34,7 @@ import torch.nn.functional as F
 from torch.utils.data import DataLoader, Subset
 from tqdm import tqdm
 
-from sb3_essgg.envs.essgg_env import N_ACTIONS
+from sb3_essgg.envs.motion import N_ACTIONS
 from sb3_essgg.expert.generate import load_demos
 from sb3_essgg.features.encoder_file import save_encoder
 from sb3_essgg.features.extractor import VISION_MODES

@@ -239,6 +239,34 @@ class Scene:
         a, b = self.vis_indptr[pose_index], self.vis_indptr[pose_index + 1]
         return self.vis_objects[a:b], self.vis_values[a:b]
 
+    @cached_property
+    def _pose_edges(self) -> dict[int, np.ndarray]:
+        return {}
+
+    def pose_edges(self, pose_index: int) -> np.ndarray:
+        """GT relations whose two ends are both visible from a pose (the LSSG's edges):
+        (K,) int64 edge indices, read-only, computed once per pose and scene."""
+        cached = self._pose_edges.get(pose_index)
+        if cached is None:
+            objs, _ = self.visible(pose_index)
+            vis = np.zeros(self.n_objects, dtype=bool)
+            vis[objs] = True
+            cached = np.flatnonzero(vis[self.edges[:, 0]] & vis[self.edges[:, 1]])
+            cached.setflags(write=False)
+            self._pose_edges[pose_index] = cached
+        return cached
+
+    # -- geometry ------------------------------------------------------------------------------
+    @cached_property
+    def aabb_min(self) -> np.ndarray:
+        """(N, 3) float, lower corner (x, y, z in m) of each object's axis-aligned box."""
+        return _freeze(self.aabb_center - self.aabb_size / 2)
+
+    @cached_property
+    def aabb_max(self) -> np.ndarray:
+        """(N, 3) float, upper corner (x, y, z in m) of each object's axis-aligned box."""
+        return _freeze(self.aabb_center + self.aabb_size / 2)
+
     # -- (de)serialisation ---------------------------------------------------------------------
     def to_arrays(self) -> dict[str, np.ndarray]:
         """The arrays written to a ``.scene.npz`` file (see :func:`save_scene`)."""
