@@ -11,8 +11,8 @@ from stable_baselines3.common.preprocessing import preprocess_obs
 from torch_geometric.nn import HGTConv
 
 import sb3_essgg  # noqa: F401
+from sb3_essgg.envs.observation import GRAPH_KEYS
 from sb3_essgg.features import ESSGGExtractor, FastHGTConv, GraphEncoder
-from sb3_essgg.features.extractor import GRAPH_KEYS
 
 
 def _observations(n: int = 8) -> tuple[gym.Env, list[dict]]:

@@ -33,6 +33,9 @@ from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES, Scene
 #: Bound on |x|, |y|, |z| in metres declared in the observation space (AI2-THOR rooms are < 15 m).
 POSITION_LIMIT = 50.0
 NODE_FEATURES = ("x", "y", "z", "visibility")
+#: The six arrays of a padded graph, in this order everywhere: ``{prefix}_{key}``.
+GRAPH_KEYS = ("node_types", "node_features", "node_mask", "edge_index", "edge_types",
+              "edge_mask")
 
 
 @dataclass(frozen=True)

@@ -27,6 +27,7 @@ from gymnasium import spaces
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
+from sb3_essgg.envs.observation import GRAPH_KEYS
 from sb3_essgg.features.encoder_file import load_pretrained_encoder
 from sb3_essgg.features.graph_encoder import GraphEncoder
 
@@ -34,8 +35,6 @@ VISION_MODES = ("finetune", "frozen", "cached", "none")
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 RESNET18_FILE = "resnet18-f37072fd.pth"  # torchvision's ImageNet weights, in the torch cache
-GRAPH_KEYS = ("node_types", "node_features", "node_mask", "edge_index", "edge_types",
-              "edge_mask")
 
 
 def imagenet_normalize(images: torch.Tensor) -> torch.Tensor:

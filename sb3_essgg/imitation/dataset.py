@@ -29,7 +29,8 @@ from torch.utils.data import Dataset
 
 from sb3_essgg.envs.essgg_env import ESSGGEnv
 from sb3_essgg.envs.motion import N_ACTIONS, encode_action
-from sb3_essgg.features.extractor import GRAPH_KEYS, VISION_MODES
+from sb3_essgg.envs.observation import GRAPH_KEYS
+from sb3_essgg.features.extractor import VISION_MODES
 from sb3_essgg.features.vision_cache import FEATURE_DIM, VisionFeatureCache
 from sb3_essgg.scenes.scene import N_HEADINGS, Scene
 
