@@ -39,9 +39,6 @@ def _imports(path: Path, name: str, modules: dict[str, Path]) -> set[str]:
 def test_no_import_cycle():
     modules = _modules()
     graph = {name: _imports(path, name, modules) for name, path in modules.items()}
-    # A package __init__ that re-exports its own submodules is not a cycle with them.
-    for name in graph:
-        graph[name] = {m for m in graph[name] if not m.startswith(name + ".")}
     state: dict[str, int] = {}
     stack: list[str] = []
 
