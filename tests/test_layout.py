@@ -63,3 +63,18 @@ def test_no_module_over_the_line_limit():
     long = {str(p.relative_to(PACKAGE)): n for p in PACKAGE.rglob("*.py")
             if (n := len(p.read_text().splitlines())) > MAX_LINES}
     assert not long, f"modules over {MAX_LINES} lines: {long}"
+
+
+def test_every_console_script_resolves_and_every_cli_has_one():
+    import importlib
+    import tomllib
+
+    scripts = tomllib.loads((PACKAGE.parent / "pyproject.toml").read_text())["project"]["scripts"]
+    for name, target in scripts.items():
+        module, func = target.split(":")
+        assert callable(getattr(importlib.import_module(module), func)), name
+    clis = {".".join(p.relative_to(PACKAGE.parent).with_suffix("").parts)
+            for p in PACKAGE.rglob("*.py") if 'if __name__ == "__main__"' in p.read_text()}
+    wrapped = (PACKAGE / "scripts.py").read_text()
+    assert all(f'"{m}"' in wrapped for m in clis), sorted(m for m in clis
+                                                          if f'"{m}"' not in wrapped)

@@ -1,0 +1,68 @@
+"""Console entry points (``[project.scripts]`` in pyproject.toml), beside the ``python -m`` forms.
+
+Each runs the module's ``main`` on ``sys.argv`` and discards its return value (a console script's
+return value becomes its exit status).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+
+def _main(module: str) -> None:
+    importlib.import_module(module).main()
+
+
+def train() -> None:
+    """``essgg-train``: ``python train.py`` (rl-zoo3 training)."""
+    importlib.import_module("sb3_essgg.zoo.cli").train_main()
+
+
+def enjoy() -> None:
+    """``essgg-enjoy``: ``python enjoy.py`` (rl-zoo3 playback)."""
+    importlib.import_module("sb3_essgg.zoo.cli").enjoy_main()
+
+
+def evaluate() -> None:
+    """``essgg-evaluate``: ``python -m sb3_essgg.evaluate``."""
+    _main("sb3_essgg.evaluate")
+
+
+def demo() -> None:
+    """``essgg-demo``: ``python -m sb3_essgg.demo``."""
+    _main("sb3_essgg.demo")
+
+
+def convert() -> None:
+    """``essgg-convert``: ``python -m sb3_essgg.scenes.pipeline.convert``."""
+    _main("sb3_essgg.scenes.pipeline.convert")
+
+
+def build_thor() -> None:
+    """``essgg-build-thor``: ``python -m sb3_essgg.scenes.pipeline.build_thor``."""
+    _main("sb3_essgg.scenes.pipeline.build_thor")
+
+
+def relations() -> None:
+    """``essgg-relations``: ``python -m sb3_essgg.scenes.pipeline.relations``."""
+    _main("sb3_essgg.scenes.pipeline.relations")
+
+
+def expert_report() -> None:
+    """``essgg-expert-report``: ``python -m sb3_essgg.expert.report``."""
+    _main("sb3_essgg.expert.report")
+
+
+def generate_demos() -> None:
+    """``essgg-generate-demos``: ``python -m sb3_essgg.expert.generate``."""
+    _main("sb3_essgg.expert.generate")
+
+
+def pretrain() -> None:
+    """``essgg-pretrain``: ``python -m sb3_essgg.imitation.pretrain``."""
+    _main("sb3_essgg.imitation.pretrain")
+
+
+def compare_warm_start() -> None:
+    """``essgg-compare-warm-start``: ``python -m sb3_essgg.imitation.compare``."""
+    _main("sb3_essgg.imitation.compare")
