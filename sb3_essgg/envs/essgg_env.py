@@ -101,9 +101,10 @@ class ESSGGEnv(gym.Env):
 
     ## Info
 
-    Each step: ``node_recall``, ``edge_recall``, ``steps``, ``move_success``, ``scene``,
-    ``pose`` (x, z, heading°); at the episode's end also ``episode_metrics``
-    (:meth:`episode_metrics`).
+    Each step: ``node_recall``, ``edge_recall``, ``steps``, ``move_success``, ``path_length``
+    (m so far), ``move_success_rate`` (so far), ``scene``, ``pose`` (x, z, heading°); at the
+    episode's end also ``episode_metrics`` (:meth:`episode_metrics`). The flat keys are what a
+    Monitor's ``info_keywords`` can record.
 
     ## Arguments
 
@@ -289,8 +290,7 @@ class ESSGGEnv(gym.Env):
             "steps": float(st.t),
             "steps_for_score_1": steps_for_score_1(st.t, st.node_recall),
             "edge_recall": st.edge_recall,
-            "path_length": self._moves_ok * self.scene.grid_size,
-            "move_success_rate": self._moves_ok / self._moves_tried if self._moves_tried else 1.0,
+            **self._motion_stats(),
             "return": self._return,
         }
 
@@ -373,12 +373,20 @@ class ESSGGEnv(gym.Env):
         obs["pose"] = np.array([x, z, np.sin(rad), np.cos(rad)], dtype=np.float32)
         return obs
 
+    def _motion_stats(self) -> dict[str, float]:
+        """``path_length`` (m moved) and ``move_success_rate`` (successful / attempted moves,
+        1.0 when no move was attempted) of the episode so far."""
+        return {"path_length": self._moves_ok * self.scene.grid_size,
+                "move_success_rate": (self._moves_ok / self._moves_tried if self._moves_tried
+                                      else 1.0)}
+
     def _info(self, move_success: bool) -> dict[str, Any]:
         return {
             "node_recall": self.state.node_recall,
             "edge_recall": self.state.edge_recall,
             "steps": self.state.t,
             "move_success": bool(move_success),
+            **self._motion_stats(),
             "scene": self.scene.name,
             "pose": self.scene.pose(self._pose_index),
         }
