@@ -31,14 +31,16 @@ ESSGG_KWARGS = dict(scenes=["FloorPlan4"], observe_rgb=False, max_steps=6)
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 
-def tiny(sequence_model: str, essgg: bool = True, width: int = 16) -> dict:
-    """policy_kwargs of a tiny policy (ESSGG extractor with 8-wide graphs, or flat Box obs)."""
+def tiny(sequence_model: str, essgg: bool = True, width: int = 16, critic: bool = True) -> dict:
+    """policy_kwargs of a tiny policy (ESSGG extractor with 8-wide graphs, or flat Box obs);
+    ``critic=False``: the heads of an actor-only policy (REINFORCE)."""
     extractor = (dict(features_extractor_kwargs=dict(vision="none", graph_hidden=8,
                                                      graph_heads=2)) if essgg else
                  dict(features_extractor_class=CombinedExtractor, features_extractor_kwargs={}))
     return dict(sequence_model=sequence_model, hidden_dim=width, n_layers=1, n_heads=2,
                 ff_dim=width, dropout=0.1, context_window=40, trunk_arch=[width],
-                net_arch=dict(pi=[width], vf=[width]), **extractor)
+                net_arch=dict(pi=[width], vf=[width]) if critic else dict(pi=[width]),
+                **extractor)
 
 
 def essgg_env(n_envs: int = 2):
@@ -126,8 +128,8 @@ def test_a2c_training_replay_equals_rollout(sequence_model: str) -> None:
 
 @pytest.mark.parametrize("sequence_model", ["lstm", "transformer", "none"])
 def test_reinforce_training_replay_equals_rollout(sequence_model: str) -> None:
-    model = REINFORCE("SequencePolicy", essgg_env(), n_episodes=4, seed=0,
-                      policy_kwargs=tiny(sequence_model))
+    model = REINFORCE("SequencePolicy", essgg_env(), n_episodes=4, seed=3,
+                      policy_kwargs=tiny(sequence_model, critic=False))
     _, callback = model._setup_learn(8, None, reset_num_timesteps=True)
     # Two rollouts without an update: the second batch holds episodes begun in the first.
     model.collect_rollouts(model.env, callback, model.rollout_buffer, 0)
@@ -149,25 +151,40 @@ def test_reinforce_batches_complete_episodes_and_normalises_returns() -> None:
     assert abs(float(g.mean())) < 1e-6 and abs(float(g.std(unbiased=False)) - 1) < 1e-5
     assert float(normalise_returns(torch.tensor([4.0]))) == 0.0  # one step: no NaN
 
-    class Lengths(BaseCallback):
+    class Record(BaseCallback):
+        """Every env's steps as the env returned them: per env, the rewards of its open episode
+        and the (length, reward sum) of each completed one, in completion order."""
+
         def _on_step(self) -> bool:
-            for info in self.locals["infos"]:
-                if "episode_metrics" in info:
-                    self.steps.append(int(info["episode_metrics"]["steps"]))
+            for i, (r, done) in enumerate(zip(self.locals["rewards"], self.locals["dones"],
+                                              strict=True)):
+                self.open[i].append(float(r))
+                if done:
+                    self.ended.append((len(self.open[i]), sum(self.open[i])))
+                    self.open[i] = []
             return True
 
     model = REINFORCE("SequencePolicy", essgg_env(), n_episodes=3, seed=1,
-                      policy_kwargs=tiny("none"))
-    lengths = Lengths()
-    lengths.steps = []
-    model.learn(1, callback=lengths)  # one rollout + one update
+                      policy_kwargs=tiny("none", critic=False))
+    record = Record()
+    record.open, record.ended = [[], []], []
+    model.learn(1, callback=record)  # one rollout + one update
     batch = model.rollout_buffer.batch()
-    # Exactly the episodes that ended during the rollout, each whole, step 0 first.
-    assert sorted(batch.lengths.tolist()) == sorted(lengths.steps) and len(lengths.steps) >= 3
-    assert model.num_timesteps >= batch.lengths.sum() - 2
+    # Exactly the episodes that ended during the rollout, each whole, step 0 first, in order.
+    assert 3 <= len(record.ended) <= 4  # stopped on the step the 3rd ended (≤ 2 per step)
+    assert batch.lengths.tolist() == [n for n, _ in record.ended]
+    np.testing.assert_allclose(batch.episode_returns, [g for _, g in record.ended], atol=1e-6)
+    open_steps = sum(len(steps) for steps in record.open)
+    assert model.num_timesteps == batch.lengths.sum() + open_steps
     assert bool(batch.episode_starts[0].all()) and batch.episode_starts[1:].sum() == 0
-    rewards = batch.returns.numpy()
-    assert np.isfinite(rewards).all()
+    # G_t per episode, laid out step-major over the padded (T, N) grid.
+    grid = torch.zeros(batch.mask.shape)
+    grid[batch.mask] = batch.returns
+    for j, episode in enumerate(model.rollout_buffer.complete):
+        np.testing.assert_allclose(grid[:batch.lengths[j], j].numpy(),
+                                   discounted_returns(episode["rewards"], model.gamma),
+                                   rtol=1e-6)
+        assert not grid[batch.lengths[j]:, j].any()
 
 
 @pytest.mark.parametrize("sequence_model", ["lstm", "none"])
@@ -199,6 +216,38 @@ def test_a2c_bootstraps_at_truncation_only(sequence_model: str) -> None:
         assert np.allclose(np.abs(bonus[np.abs(bonus) > 1e-7]), abs(0.5 * v), atol=1e-5)
 
 
+#: Δθ of two fixed-seed RecurrentA2C updates (CueEnv, 2 envs, n_steps 6, SGD lr 0.05) as the
+#: code before the policy/buffer interface rework (commit 4892bcc) computed it: (sum, L1 norm,
+#: L2 norm, Σ_i Δθ_i·sin i) over the policy's parameters in order.
+A2C_UPDATE_BEFORE = {
+    "lstm": (0.05873642225196818, 0.5924711719853804, 0.04906002902190089,
+             -0.06314649123419853),
+    "transformer": (-0.07457431200738032, 0.9508483279649722, 0.044062411870195786,
+                    0.010779648264584647),
+    "none": (0.09389661531440652, 0.4471647615546317, 0.048944566310215196,
+             0.024950550991918133),
+}
+
+
+@pytest.mark.parametrize("sequence_model", ["lstm", "transformer", "none"])
+def test_a2c_update_equals_the_update_before_the_rework(sequence_model: str) -> None:
+    # SGD, so that Δθ is the (clipped) gradient itself, not Adam's sign-like first steps.
+    kwargs = dict(tiny(sequence_model, False, 16), optimizer_class=torch.optim.SGD,
+                  optimizer_kwargs={})
+    model = RecurrentA2C("SequencePolicy", make_vec_env(CueEnv, n_envs=2, seed=0), n_steps=6,
+                         learning_rate=0.05, seed=0, device="cpu", policy_kwargs=kwargs)
+    before = torch.cat([p.detach().flatten().clone() for p in model.policy.parameters()])
+    model.learn(24)
+    assert model._n_updates == 2
+    after = torch.cat([p.detach().flatten() for p in model.policy.parameters()])
+    delta = (after - before).double()
+    weights = torch.sin(torch.arange(len(delta), dtype=torch.float64))
+    got = (float(delta.sum()), float(delta.abs().sum()), float(delta.norm()),
+           float(delta @ weights))
+    assert got == pytest.approx(A2C_UPDATE_BEFORE[sequence_model], abs=1e-5)
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("algo", ["recurrent_a2c", "reinforce"])
 @pytest.mark.parametrize("sequence_model", ["lstm", "transformer"])
 def test_learns_memory_task(algo: str, sequence_model: str) -> None:
@@ -206,13 +255,17 @@ def test_learns_memory_task(algo: str, sequence_model: str) -> None:
     kwargs = dict(learning_rate=3e-3, ent_coef=0.01, seed=0,
                   policy_kwargs=dict(tiny(sequence_model, False, 32), dropout=0.0))
     model = (RecurrentA2C("SequencePolicy", env, n_steps=6, **kwargs) if algo == "recurrent_a2c"
-             else REINFORCE("SequencePolicy", env, n_episodes=16, **kwargs))
+             else REINFORCE("SequencePolicy", env, n_episodes=16,
+                            **dict(kwargs, policy_kwargs=dict(tiny(sequence_model, False, 32,
+                                                                   critic=False),
+                                                              dropout=0.0))))
     before = mean_return(model)
     model.learn(6000)
     after = mean_return(model)
     assert before < 0.5 and after > 0.9, (before, after)
 
 
+@pytest.mark.slow
 def test_feed_forward_cannot_solve_memory_task() -> None:
     env = make_vec_env(CueEnv, n_envs=8, seed=0)
     model = RecurrentA2C("SequencePolicy", env, n_steps=6, learning_rate=3e-3, ent_coef=0.01,
@@ -224,8 +277,8 @@ def test_feed_forward_cannot_solve_memory_task() -> None:
 @pytest.mark.parametrize("algo", [RecurrentA2C, REINFORCE])
 def test_save_load_round_trip(algo, tmp_path) -> None:
     extra = dict(n_steps=4) if algo is RecurrentA2C else dict(n_episodes=2)
-    model = algo("SequencePolicy", essgg_env(1), seed=0, policy_kwargs=tiny("transformer"),
-                 **extra)
+    model = algo("SequencePolicy", essgg_env(1), seed=0,
+                 policy_kwargs=tiny("transformer", critic=algo is RecurrentA2C), **extra)
     model.learn(8)
     model.save(tmp_path / "m.zip")
     loaded = algo.load(tmp_path / "m.zip", env=essgg_env(1))
@@ -240,7 +293,11 @@ def test_save_load_round_trip(algo, tmp_path) -> None:
         assert np.array_equal(a1, a2) and all(np.allclose(x, y) for x, y in zip(s1, s2,
                                                                                strict=True))
         obs, *_ = env.step(a1)
+    before = [p.detach().clone() for p in loaded.policy.parameters()]
     loaded.learn(8)  # training continues after loading
+    assert loaded._n_updates > model._n_updates
+    assert any(not torch.equal(a, b) for a, b in zip(before, loaded.policy.parameters(),
+                                                     strict=True))
 
 
 ZOO_CONF = '''
@@ -256,6 +313,7 @@ ZOO_RUN = ("import sys, sb3_essgg.zoo, train; sb3_essgg.zoo.register_zoo(); "
            "sys.argv = ['train.py', *sys.argv[1:]]; train.main()")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("algo", "sequence_model", "algo_kwargs"), [
     ("recurrent_a2c", "transformer", '"n_steps": 8, "ent_coef": 0.03, "vf_coef": 1.0'),
     ("reinforce", "lstm", '"n_episodes": 4'),
@@ -267,7 +325,8 @@ def test_zoo_trains_logs_and_evaluates(algo, sequence_model, algo_kwargs, tmp_pa
 
     conf = tmp_path / "conf.py"
     conf.write_text(ZOO_CONF % dict(algo_kwargs=algo_kwargs,
-                                    policy_kwargs=tiny(sequence_model)))
+                                    policy_kwargs=tiny(sequence_model,
+                                                       critic=algo == "recurrent_a2c")))
     cmd = [sys.executable, "-c", ZOO_RUN, "--algo", algo, "--env", "ESSGG-v0", "-n", "64",
            "-f", str(tmp_path / "logs"), "--seed", "0", "--conf-file", str(conf),
            "-tb", str(tmp_path / "tb"), "--log-interval", "1", "--num-threads", "1"]

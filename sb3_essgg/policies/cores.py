@@ -81,6 +81,10 @@ class LSTMCore(SequenceCore):
 
     Time is cut only where some env starts an episode, so a rollout of T steps costs one
     ``nn.LSTM`` call per boundary rather than one per step.
+
+    :param in_dim: width of the per-step features.
+    :param hidden: hidden size (thesis: 512).
+    :param n_layers: stacked layers (thesis: 2).
     """
 
     def __init__(self, in_dim: int, hidden: int = 512, n_layers: int = 2) -> None:
@@ -168,6 +172,14 @@ class TransformerCore(SequenceCore):
     Step t attends to steps max(0, t − window + 1) … t of its own episode only (the thesis code
     had no causal mask). Acting is incremental: each layer's keys/values of past steps are
     cached (ring buffer of ``window`` slots), so a step costs O(window), not a re-encoding.
+
+    :param in_dim: width of the per-step features (projected to ``d_model``).
+    :param d_model: model width (thesis: 512).
+    :param n_layers: encoder layers (thesis: 2).
+    :param n_heads: attention heads (thesis: 4); must divide ``d_model``.
+    :param ff_dim: feed-forward width (thesis: 512).
+    :param dropout: dropout of attention and feed-forward (thesis: 0.1).
+    :param window: steps a step attends to, itself included (thesis: 40 = ``max_steps``).
     """
 
     def __init__(self, in_dim: int, d_model: int = 512, n_layers: int = 2, n_heads: int = 4,

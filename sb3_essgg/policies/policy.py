@@ -1,20 +1,26 @@
-"""``SequenceActorCriticPolicy``: the thesis navigation policy (6.2.2) as an SB3 policy.
+"""The thesis navigation policy (6.2.2) as SB3 policies: :class:`SequenceActorCriticPolicy`
+(actor-critic, for RecurrentA2C) and :class:`SequenceActorPolicy` (actor only, for REINFORCE).
 
 Per step the features extractor (default :class:`~sb3_essgg.features.ESSGGExtractor`) encodes
 the observation; a sequence core (:mod:`sb3_essgg.policies.cores`: 2-layer LSTM 512, causal
 Transformer, or none) runs over the episode; a shared trunk (two Linear–LayerNorm–ReLU blocks of
-512) feeds a policy head and a value head of the same shape (Linear–LayerNorm–ReLU, then SB3's
-``action_net`` / ``value_net`` as the final Linear) over the MultiDiscrete action.
+512, :mod:`sb3_essgg.policies.trunk`) feeds a policy head and (actor-critic only) a value head of
+the same shape (Linear–LayerNorm–ReLU, then SB3's ``action_net`` / ``value_net`` as the final
+Linear) over the Discrete / MultiDiscrete action.
 
-Subclass of SB3's ``ActorCriticPolicy`` with sb3-contrib's recurrent calling convention:
+Subclasses of SB3's ``ActorCriticPolicy`` with sb3-contrib's recurrent calling convention:
 ``forward(obs, state, episode_starts)``, ``evaluate_actions(obs, actions, state,
 episode_starts)``, ``predict(obs, state=None, episode_start=None, deterministic=False)``.
+Subclasses that fix the sequence model (the zoo's ``MultiInputLstmPolicy`` …) are in
+:mod:`sb3_essgg.policies.variants`.
 """
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Sequence
-from typing import Any
+from functools import partial
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -27,82 +33,97 @@ from torch import nn
 
 from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.policies.cores import SEQUENCE_MODELS, SeqState, make_core
+from sb3_essgg.policies.trunk import ThesisTrunk, check_activation
 
-
-def ln_relu_blocks(in_dim: int, dims: Sequence[int]) -> nn.Sequential:
-    """Linear–LayerNorm–ReLU blocks of widths ``dims``."""
-    layers: list[nn.Module] = []
-    for d in dims:
-        layers += [nn.Linear(in_dim, d), nn.LayerNorm(d), nn.ReLU()]
-        in_dim = d
-    return nn.Sequential(*layers)
-
-
-class ThesisTrunk(nn.Module):
-    """Shared MLP trunk + the hidden part of the policy and value heads; the interface of SB3's
-    ``MlpExtractor`` (``forward``, ``forward_actor``, ``forward_critic``, ``latent_dim_*``).
-
-    (N, in_dim) → ((N, latent_dim_pi), (N, latent_dim_vf)).
-    """
-
-    def __init__(self, in_dim: int, trunk: Sequence[int], pi: Sequence[int],
-                 vf: Sequence[int]) -> None:
-        super().__init__()
-        self.shared_net = ln_relu_blocks(in_dim, trunk)
-        out = trunk[-1] if trunk else in_dim
-        self.policy_net, self.value_net = ln_relu_blocks(out, pi), ln_relu_blocks(out, vf)
-        self.latent_dim_pi = pi[-1] if pi else out
-        self.latent_dim_vf = vf[-1] if vf else out
-
-    def forward(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        z = self.shared_net(x)
-        return self.policy_net(z), self.value_net(z)
-
-    def forward_actor(self, x: torch.Tensor) -> torch.Tensor:
-        return self.policy_net(self.shared_net(x))
-
-    def forward_critic(self, x: torch.Tensor) -> torch.Tensor:
-        return self.value_net(self.shared_net(x))
+NetArch = list[int] | dict[str, list[int]]
 
 
 class SequenceActorCriticPolicy(ActorCriticPolicy):
-    """Actor-critic policy with a sequence core over the episode's history.
+    """Actor-critic policy with a sequence core over the episode's history (thesis Figure 17).
 
-    Args:
-        sequence_model: ``"lstm"`` | ``"transformer"`` | ``"none"``.
-        hidden_dim: LSTM hidden size / Transformer d_model (512). n_layers: 2.
-        n_heads, ff_dim, dropout: Transformer (4, 512, 0.1).
-        context_window: Transformer context in steps, current one included (40 = max_steps).
-        trunk_arch: widths of the shared Linear–LayerNorm–ReLU blocks ((512, 512)).
-        net_arch: ``dict(pi=[512], vf=[512])``: hidden blocks of each head before its final
-            Linear (SB3's convention; a list means the same for both).
-        ortho_init: SB3's orthogonal init; off by default because it would also re-initialise
-            a pretrained ResNet inside the features extractor.
-        optimizer_class, optimizer_kwargs: Adam with SB3's eps 1e-5 and ``fused=True`` by
-            default (same update, one kernel for all parameters).
-        Other arguments as in SB3's ``ActorCriticPolicy``.
+    :param observation_space: the env's observation space (``ESSGG-v0``: a ``Dict``).
+    :param action_space: ``Discrete`` or ``MultiDiscrete`` (``ESSGG-v0``: MultiDiscrete([5, 3])).
+    :param lr_schedule: learning rate schedule (the algorithm passes it; thesis: 1e-4).
+    :param sequence_model: the core: ``"lstm"``, ``"transformer"`` or ``"none"`` (feed-forward);
+        ``None`` means the class's own (``"lstm"`` here; the variants fix it and reject others).
+    :param hidden_dim: LSTM hidden size / Transformer d_model (thesis: 512); unused by ``"none"``.
+    :param n_layers: LSTM / Transformer layers (thesis: 2); unused by ``"none"``.
+    :param n_heads: attention heads, Transformer only (thesis: 4).
+    :param ff_dim: feed-forward width, Transformer only (thesis: 512).
+    :param dropout: dropout of the Transformer layers, Transformer only (thesis: 0.1).
+    :param context_window: steps a Transformer step attends to, itself included, Transformer only
+        (thesis: 40 = ``max_steps``).
+    :param trunk_arch: widths of the shared Linear–LayerNorm–activation blocks (thesis:
+        (512, 512)).
+    :param net_arch: hidden blocks of each head before its final Linear, SB3's convention:
+        ``dict(pi=[...], vf=[...])``, or one list for both (thesis: ``dict(pi=[512], vf=[512])``).
+    :param activation_fn: activation class of the trunk and head blocks (thesis: ``nn.ReLU``;
+        the Transformer's feed-forward keeps PyTorch's ReLU).
+    :param ortho_init: SB3's orthogonal init (thesis: off; it would also re-initialise a
+        pretrained ResNet inside the features extractor).
+    :param use_sde: SB3's gSDE, continuous actions only: must stay ``False``.
+    :param log_std_init: SB3's Gaussian log-std, continuous actions only: must stay 0.0.
+    :param full_std: SB3's gSDE option, continuous actions only: must stay ``True``.
+    :param use_expln: SB3's gSDE option, continuous actions only: must stay ``False``.
+    :param squash_output: SB3's gSDE option, continuous actions only: must stay ``False``.
+        (These five exist because SB3 saves and reloads them with every policy; ``None``, as
+        SB3 saves them, counts as the default.)
+    :param features_extractor_class: per-step encoder (thesis: :class:`ESSGGExtractor`).
+    :param features_extractor_kwargs: its keyword arguments (e.g. ``vision="cached"``).
+    :param share_features_extractor: must be ``True``: actor and critic share one extractor and
+        one core (thesis Figure 17).
+    :param normalize_images: SB3's division of image observations by 255 (default ``True``).
+    :param optimizer_class: optimizer (thesis: Adam).
+    :param optimizer_kwargs: its keyword arguments, the learning rate excluded; ``None`` with
+        Adam gives SB3's eps 1e-5 plus ``fused=True`` (same update, one kernel for all
+        parameters).
 
     Observations inside one call are ``T × B`` steps flattened time-major (step-major); the
     state and ``episode_starts`` give the layout (see :mod:`sb3_essgg.policies.cores`).
     """
 
+    #: The sequence model every instance of the class builds; ``None``: ``sequence_model`` picks.
+    fixed_sequence_model: ClassVar[str | None] = None
+    #: Whether the policy has a value head (``False`` for :class:`SequenceActorPolicy`).
+    has_critic: ClassVar[bool] = True
+
     def __init__(self, observation_space: spaces.Space, action_space: spaces.Space,
-                 lr_schedule: Schedule, sequence_model: str = "lstm", hidden_dim: int = 512,
+                 lr_schedule: Schedule, sequence_model: str | None = None, hidden_dim: int = 512,
                  n_layers: int = 2, n_heads: int = 4, ff_dim: int = 512, dropout: float = 0.1,
                  context_window: int = 40, trunk_arch: Sequence[int] = (512, 512),
-                 net_arch: list[int] | dict[str, list[int]] | None = None,
+                 net_arch: NetArch | None = None,
                  activation_fn: type[nn.Module] = nn.ReLU, ortho_init: bool = False,
+                 use_sde: bool = False, log_std_init: float = 0.0, full_std: bool = True,
+                 use_expln: bool = False, squash_output: bool = False,
                  features_extractor_class: type[BaseFeaturesExtractor] = ESSGGExtractor,
                  features_extractor_kwargs: dict[str, Any] | None = None,
                  share_features_extractor: bool = True, normalize_images: bool = True,
                  optimizer_class: type[torch.optim.Optimizer] = torch.optim.Adam,
-                 optimizer_kwargs: dict[str, Any] | None = None, **kwargs: Any) -> None:
+                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+        name = type(self).__name__
+        fixed = self.fixed_sequence_model
+        if sequence_model is None:
+            sequence_model = fixed or "lstm"
         if sequence_model not in SEQUENCE_MODELS:
             raise ValueError(f"sequence_model={sequence_model!r}: expected one of "
                              f"{SEQUENCE_MODELS}")
+        if fixed is not None and sequence_model != fixed:
+            raise ValueError(f"{name} builds sequence_model={fixed!r}, got "
+                             f"sequence_model={sequence_model!r}: use the generic "
+                             "'SequencePolicy' to choose the model")
+        if not isinstance(action_space, (spaces.Discrete, spaces.MultiDiscrete)):
+            raise ValueError(f"{name}: action_space {action_space} is not supported; expected "
+                             "Discrete or MultiDiscrete")
+        continuous = dict(use_sde=(use_sde, False), log_std_init=(log_std_init, 0.0),
+                          full_std=(full_std, True), use_expln=(use_expln, False),
+                          squash_output=(squash_output, False))
+        for key, (value, default) in continuous.items():
+            if value is not None and value != default:  # SB3 saves None for the gSDE ones
+                raise ValueError(f"{name}: {key}={value!r} is a continuous-action option; the "
+                                 f"actions here are discrete, leave it at {default!r}")
         if not share_features_extractor:
-            raise ValueError("SequenceActorCriticPolicy shares one extractor and one core "
-                             "between actor and critic (thesis Figure 17)")
+            raise ValueError(f"{name} shares one extractor and one core between actor and "
+                             "critic (thesis Figure 17): share_features_extractor must be True")
         # Read by _build_mlp_extractor, which the parent constructor calls.
         self.sequence_model = sequence_model
         self.core_kwargs = dict(hidden_dim=hidden_dim, n_layers=n_layers, n_heads=n_heads,
@@ -110,16 +131,19 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
         self.trunk_arch = list(trunk_arch)
         if optimizer_kwargs is None and optimizer_class is torch.optim.Adam:
             # SB3's Adam default (eps 1e-5) with the fused kernel: one pass over all 15 M
-            # thesis parameters instead of a Python loop (22 vs 62 ms per update on a CPU).
+            # thesis parameters instead of a Python loop (bench/train_throughput.py).
             optimizer_kwargs = {"eps": 1e-5, "fused": True}
         super().__init__(observation_space, action_space, lr_schedule,
-                         net_arch=net_arch if net_arch is not None else dict(pi=[512], vf=[512]),
-                         activation_fn=activation_fn, ortho_init=ortho_init,
+                         net_arch=self._heads_arch(net_arch),
+                         activation_fn=check_activation(activation_fn), ortho_init=ortho_init,
                          features_extractor_class=features_extractor_class,
                          features_extractor_kwargs=features_extractor_kwargs,
                          share_features_extractor=True, normalize_images=normalize_images,
-                         optimizer_class=optimizer_class, optimizer_kwargs=optimizer_kwargs,
-                         **kwargs)
+                         optimizer_class=optimizer_class, optimizer_kwargs=optimizer_kwargs)
+
+    def _heads_arch(self, net_arch: NetArch | None) -> NetArch:
+        """``net_arch`` as stored (and saved): the thesis heads when ``None``."""
+        return net_arch if net_arch is not None else dict(pi=[512], vf=[512])
 
     def _build_mlp_extractor(self) -> None:
         self.sequence_core = make_core(self.sequence_model, self.features_dim,
@@ -127,7 +151,8 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
         arch = self.net_arch
         pi, vf = (arch.get("pi", []), arch.get("vf", [])) if isinstance(arch, dict) else (
             arch, arch)
-        self.mlp_extractor = ThesisTrunk(self.sequence_core.out_dim, self.trunk_arch, pi, vf)
+        self.mlp_extractor = ThesisTrunk(self.sequence_core.out_dim, self.trunk_arch, pi,
+                                         vf if self.has_critic else None, self.activation_fn)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -146,15 +171,15 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
                 ) -> tuple[torch.Tensor, SeqState]:
         """Core outputs of every step in ``obs``.
 
-        Args:
-            obs: N steps; N = T·B flattened time-major, or with ``mask`` the N = mask.sum()
-                valid entries of a padded (T, B) layout in row-major order.
-            state: memory before step 0 of each of the B sequences.
-            episode_starts: (T, B) or, for T = 1, (B,).
-            mask: optional (T, B) bool of valid (non-padding) entries; padding must follow
-                the valid steps of its sequence (it is fed zeros and never read).
-
-        Returns: ((N, out_dim) core outputs, state after step T − 1).
+        :param obs: N steps; N = T·B flattened time-major, or with ``mask`` the N = mask.sum()
+            valid entries of a padded (T, B) layout in row-major order.
+        :param state: memory before step 0 of each of the B sequences.
+        :param episode_starts: (T, B) or, for T = 1, (B,).
+        :param mask: optional (T, B) bool of valid (non-padding) entries; padding must follow
+            the valid steps of its sequence (it is fed zeros and never read).
+        :param return_state: whether the state after the last step is needed (a Transformer
+            skips updating its cache otherwise and returns ``state`` unchanged).
+        :return: ((N, out_dim) core outputs, state after step T − 1).
         """
         features = self.extract_features(obs)
         starts = episode_starts.reshape(-1, episode_starts.shape[-1]).float()
@@ -170,36 +195,40 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
         out = out.reshape(steps * batch, -1) if mask is None else out[mask]
         return out, state
 
+    def _value(self, latent_vf: torch.Tensor | None) -> torch.Tensor | None:
+        return None if latent_vf is None else self.value_net(latent_vf)
+
     def act(self, obs: PyTorchObs, state: SeqState, episode_starts: torch.Tensor,
             deterministic: bool = False
-            ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, SeqState]:
-        """One step for B envs: (actions (B, 2), values (B, 1), log_prob (B,), entropy (B,),
-        new state). ``episode_starts`` (B,)."""
+            ) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor, torch.Tensor, SeqState]:
+        """One step for B envs: (actions (B, *action shape), values (B, 1) or ``None`` without
+        a critic, log_prob (B,), entropy (B,), new state). ``episode_starts`` (B,)."""
         latent, state = self._latent(obs, state, episode_starts.reshape(1, -1))
         latent_pi, latent_vf = self.mlp_extractor(latent)
         dist = self._get_action_dist_from_latent(latent_pi)
         actions = dist.get_actions(deterministic=deterministic)
         log_prob, entropy = dist.log_prob(actions), dist.entropy()
         actions = actions.reshape((-1, *self.action_space.shape))
-        return actions, self.value_net(latent_vf), log_prob, entropy, state
+        return actions, self._value(latent_vf), log_prob, entropy, state
 
     def forward(self, obs: PyTorchObs, state: SeqState, episode_starts: torch.Tensor,
                 deterministic: bool = False
-                ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, SeqState]:
-        """(actions, values, log_prob, new state), like sb3-contrib's recurrent policy."""
+                ) -> tuple[torch.Tensor, torch.Tensor | None, torch.Tensor, SeqState]:
+        """(actions, values or ``None``, log_prob, new state), like sb3-contrib's recurrent
+        policy."""
         actions, values, log_prob, _, state = self.act(obs, state, episode_starts,
                                                        deterministic)
         return actions, values, log_prob, state
 
     def evaluate_actions(self, obs: PyTorchObs, actions: torch.Tensor, state: SeqState,
                          episode_starts: torch.Tensor, mask: torch.Tensor | None = None
-                         ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Training path over whole sequences: (values (N, 1), log_prob (N,), entropy (N,)).
-        Layout as in :meth:`_latent`; ``actions`` (N, 2)."""
+                         ) -> tuple[torch.Tensor | None, torch.Tensor, torch.Tensor]:
+        """Training path over whole sequences: (values (N, 1) or ``None`` without a critic,
+        log_prob (N,), entropy (N,)). Layout as in :meth:`_latent`; ``actions`` (N, 2)."""
         latent, _ = self._latent(obs, state, episode_starts, mask, return_state=False)
         latent_pi, latent_vf = self.mlp_extractor(latent)
         dist = self._get_action_dist_from_latent(latent_pi)
-        return self.value_net(latent_vf), dist.log_prob(actions), dist.entropy()
+        return self._value(latent_vf), dist.log_prob(actions), dist.entropy()
 
     def get_distribution(self, obs: PyTorchObs, state: SeqState,
                          episode_starts: torch.Tensor) -> tuple[Distribution, SeqState]:
@@ -209,6 +238,8 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
     def predict_values(self, obs: PyTorchObs, state: SeqState,
                        episode_starts: torch.Tensor) -> torch.Tensor:
         """Values (B, 1) of one step per env."""
+        if not self.has_critic:
+            raise RuntimeError(f"{type(self).__name__} is actor-only: it has no value head")
         latent, _ = self._latent(obs, state, episode_starts.reshape(1, -1), return_state=False)
         return self.value_net(self.mlp_extractor.forward_critic(latent))
 
@@ -242,3 +273,44 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
             actions_np = actions_np.squeeze(axis=0)
         out_state = tuple(s.cpu().numpy() for s in tstate) if tstate else None
         return actions_np, out_state
+
+
+class SequenceActorPolicy(SequenceActorCriticPolicy):
+    """:class:`SequenceActorCriticPolicy` without a critic (REINFORCE's policy): no value head
+    is built, stored, trained or computed; ``act`` / ``evaluate_actions`` return ``None`` for
+    the values and ``predict_values`` raises.
+
+    Arguments as :class:`SequenceActorCriticPolicy`, except:
+
+    :param net_arch: hidden blocks of the policy head before its final Linear: a list, or
+        ``dict(pi=[...])`` (thesis: [512]). A ``"vf"`` entry describes a head this policy does
+        not have: it is dropped with a warning.
+    """
+
+    has_critic: ClassVar[bool] = False
+
+    def _heads_arch(self, net_arch: NetArch | None) -> NetArch:
+        if net_arch is None:
+            return dict(pi=[512])
+        if isinstance(net_arch, dict):
+            if "vf" in net_arch:
+                # A warning, not an error, so that configs written for both algorithms load.
+                warnings.warn(f"{type(self).__name__} has no value head: net_arch['vf']="
+                              f"{net_arch['vf']!r} is not used (drop the key)", stacklevel=3)
+            return dict(pi=list(net_arch.get("pi", [])))
+        return dict(pi=list(net_arch))
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        """SB3's ``ActorCriticPolicy._build`` (networks, optional orthogonal init, optimizer)
+        without the value head."""
+        self._build_mlp_extractor()
+        self.action_net = self.action_dist.proba_distribution_net(
+            latent_dim=self.mlp_extractor.latent_dim_pi)
+        self.value_net = None
+        if self.ortho_init:  # SB3's gains
+            gains = {self.features_extractor: np.sqrt(2), self.mlp_extractor: np.sqrt(2),
+                     self.action_net: 0.01}
+            for module, gain in gains.items():
+                module.apply(partial(self.init_weights, gain=gain))
+        self.optimizer = self.optimizer_class(self.parameters(), lr=lr_schedule(1),
+                                              **self.optimizer_kwargs)

@@ -14,7 +14,7 @@ advantages (1.0: plain n-step returns); the critic bootstraps at truncation
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import torch
@@ -22,31 +22,65 @@ import torch.nn.functional as F
 from gymnasium import spaces
 from stable_baselines3.common.buffers import RolloutBuffer
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm
-from sb3_essgg.common.sequence.buffers import SequenceRolloutBuffer, SequenceSamples
+from sb3_essgg.common.sequence.buffers import SequenceRolloutBuffer
+from sb3_essgg.common.sequence.type_aliases import SequenceSamples
 from sb3_essgg.policies import SequenceActorCriticPolicy
-from sb3_essgg.policies.cores import clone_state, select_state
+from sb3_essgg.policies.cores import select_state
+from sb3_essgg.recurrent_a2c.policies import (
+    MultiInputLstmPolicy,
+    MultiInputPolicy,
+    MultiInputTransformerPolicy,
+    SequencePolicy,
+)
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
 
 
 class RecurrentA2C(SequenceOnPolicyAlgorithm):
-    """A2C for :class:`~sb3_essgg.policies.SequenceActorCriticPolicy` (LSTM, Transformer or
-    none), Dict observations and MultiDiscrete actions.
+    """A2C for actor-critic sequence policies (:class:`~sb3_essgg.policies.
+    SequenceActorCriticPolicy`: LSTM, Transformer or none), Dict observations and Discrete /
+    MultiDiscrete actions. Defaults are the thesis values (Table 8, Table 2's A2C columns).
 
-    Args (thesis values as defaults: Table 8 and Table 2's A2C columns):
-        policy: ``"SequencePolicy"`` (alias ``"MultiInputPolicy"``) or the class.
-        learning_rate: 1e-4 (Adam: the policy's ``optimizer_class``).
-        n_steps: steps per env per update (40: an episode's length cap).
-        gamma: 0.99. gae_lambda: 1.0 (n-step returns). vf_coef: β_val 1. ent_coef: β_ent 0.03.
-        max_grad_norm: 0.5. normalize_advantage: off (as SB3 A2C).
-        Others as SB3's ``A2C``.
+    :param policy: the policy class or its name in :mod:`sb3_essgg.recurrent_a2c.policies`:
+        ``"SequencePolicy"`` (core from ``policy_kwargs["sequence_model"]``, default LSTM),
+        ``"MultiInputLstmPolicy"``, ``"MultiInputTransformerPolicy"``, ``"MultiInputPolicy"``
+        (feed-forward).
+    :param env: the environment (a Gymnasium env, a VecEnv, or a registered id).
+    :param learning_rate: Adam's learning rate, or a schedule of the remaining progress
+        (thesis: 1e-4).
+    :param n_steps: steps per env per update, the replayed sequence length (thesis: 40, an
+        episode's length cap).
+    :param gamma: discount γ (thesis: 0.99).
+    :param gae_lambda: GAE λ (thesis: 1.0, plain n-step returns).
+    :param ent_coef: entropy bonus β_ent (thesis: 0.03).
+    :param vf_coef: value-loss weight β_val (thesis: 1).
+    :param max_grad_norm: gradient-norm clip (thesis: 0.5).
+    :param normalize_advantage: normalise advantages over the rollout (thesis: off, as SB3's
+        A2C).
+    :param stats_window_size: episodes averaged in the ``rollout/*`` logs (SB3's default 100).
+    :param tensorboard_log: TensorBoard log folder, or ``None`` for none.
+    :param policy_kwargs: keyword arguments of the policy (see
+        :class:`~sb3_essgg.policies.SequenceActorCriticPolicy`).
+    :param verbose: 0 silent, 1 training info, 2 debug.
+    :param seed: seed of the random generators (Python, NumPy, PyTorch, env).
+    :param device: PyTorch device; ``"auto"`` (default, as SB3) picks CUDA when available.
+    :param _init_setup_model: build the network at construction (SB3's internal flag; ``False``
+        when loading).
     """
 
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "SequencePolicy": SequencePolicy,
+        "MultiInputLstmPolicy": MultiInputLstmPolicy,
+        "MultiInputTransformerPolicy": MultiInputTransformerPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    needs_critic: ClassVar[bool] = True
     rollout_buffer: SequenceRolloutBuffer
 
     def __init__(self, policy: str | type[SequenceActorCriticPolicy], env: GymEnv | str,
@@ -55,7 +89,7 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
                  vf_coef: float = 1.0, max_grad_norm: float = 0.5,
                  normalize_advantage: bool = False, stats_window_size: int = 100,
                  tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
-                 verbose: int = 0, seed: int | None = None, device: torch.device | str = "cpu",
+                 verbose: int = 0, seed: int | None = None, device: torch.device | str = "auto",
                  _init_setup_model: bool = True) -> None:
         super().__init__(policy, env, learning_rate=learning_rate, n_steps=n_steps,
                          gamma=gamma, gae_lambda=gae_lambda, ent_coef=ent_coef,
@@ -80,7 +114,7 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         assert self._last_obs is not None, "no previous observation"
         self.policy.set_training_mode(False)
         rollout_buffer.reset()
-        rollout_buffer.initial_state = clone_state(self._last_seq_state)
+        rollout_buffer.set_initial_state(self._last_seq_state)
         callback.on_rollout_start()
         state = self._last_seq_state
         n_steps = 0
@@ -140,7 +174,7 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         """One gradient step on the whole rollout (dropout on)."""
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
-        data = self.rollout_buffer.sequences()
+        (data,) = self.rollout_buffer.get()  # the whole rollout, time-major
         values, log_prob, entropy = self.evaluate_rollout(data)
         advantages = data.advantages
         if self.normalize_advantage:

@@ -13,18 +13,26 @@ steps are one update old.
 
 from __future__ import annotations
 
-from typing import Any, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm
-from sb3_essgg.common.sequence.buffers import EpisodeBatch, EpisodeBuffer
-from sb3_essgg.policies import SequenceActorCriticPolicy
+from sb3_essgg.common.sequence.buffers import EpisodeBuffer
+from sb3_essgg.common.sequence.type_aliases import EpisodeBatch
+from sb3_essgg.policies import SequenceActorPolicy
+from sb3_essgg.reinforce.policies import (
+    MultiInputLstmPolicy,
+    MultiInputPolicy,
+    MultiInputTransformerPolicy,
+    SequencePolicy,
+)
 
 SelfREINFORCE = TypeVar("SelfREINFORCE", bound="REINFORCE")
 
@@ -35,25 +43,50 @@ def normalise_returns(returns: torch.Tensor, eps: float = 1e-8) -> torch.Tensor:
 
 
 class REINFORCE(SequenceOnPolicyAlgorithm):
-    """Monte-Carlo policy gradient for :class:`~sb3_essgg.policies.SequenceActorCriticPolicy`
-    (LSTM, Transformer or none); the policy's value head is left untrained.
+    """Monte-Carlo policy gradient for actor-only sequence policies
+    (:class:`~sb3_essgg.policies.SequenceActorPolicy`: LSTM, Transformer or none; no critic).
+    Defaults are the thesis values (Table 8, Table 2's REINFORCE columns).
 
-    Args:
-        policy: ``"SequencePolicy"`` (alias ``"MultiInputPolicy"``) or the class.
-        learning_rate: 1e-4 (Table 8; Adam). gamma: 0.99.
-        n_episodes: complete episodes per update (N in eq. 8).
-        ent_coef: optional entropy bonus (0: plain REINFORCE). normalize_returns: eq. 8.
-        max_grad_norm: 0.5.
+    :param policy: the policy class or its name in :mod:`sb3_essgg.reinforce.policies`:
+        ``"SequencePolicy"`` (core from ``policy_kwargs["sequence_model"]``, default LSTM),
+        ``"MultiInputLstmPolicy"``, ``"MultiInputTransformerPolicy"``, ``"MultiInputPolicy"``
+        (feed-forward). All are actor-only.
+    :param env: the environment (a Gymnasium env, a VecEnv, or a registered id).
+    :param learning_rate: Adam's learning rate, or a schedule of the remaining progress
+        (thesis: 1e-4).
+    :param n_episodes: complete episodes per update, N in eq. 8 (the thesis leaves it open:
+        10, one macro-episode, in :mod:`sb3_essgg.zoo.thesis`).
+    :param gamma: discount γ of the returns G_t (thesis: 0.99).
+    :param ent_coef: entropy bonus (thesis: 0, plain REINFORCE).
+    :param max_grad_norm: gradient-norm clip (thesis: 0.5).
+    :param normalize_returns: standardise G over the batch's steps, eq. 8 (thesis: on).
+    :param stats_window_size: episodes averaged in the ``rollout/*`` logs (SB3's default 100).
+    :param tensorboard_log: TensorBoard log folder, or ``None`` for none.
+    :param policy_kwargs: keyword arguments of the policy (see
+        :class:`~sb3_essgg.policies.SequenceActorPolicy`).
+    :param verbose: 0 silent, 1 training info, 2 debug.
+    :param seed: seed of the random generators (Python, NumPy, PyTorch, env).
+    :param device: PyTorch device; ``"auto"`` (default, as SB3) picks CUDA when available.
+    :param _init_setup_model: build the network at construction (SB3's internal flag; ``False``
+        when loading).
     """
 
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "SequencePolicy": SequencePolicy,
+        "MultiInputLstmPolicy": MultiInputLstmPolicy,
+        "MultiInputTransformerPolicy": MultiInputTransformerPolicy,
+        "MultiInputPolicy": MultiInputPolicy,
+    }
+    needs_critic: ClassVar[bool] = False
+    policy: SequenceActorPolicy
     rollout_buffer: EpisodeBuffer  # type: ignore[assignment]
 
-    def __init__(self, policy: str | type[SequenceActorCriticPolicy], env: GymEnv | str,
+    def __init__(self, policy: str | type[SequenceActorPolicy], env: GymEnv | str,
                  learning_rate: float | Schedule = 1e-4, n_episodes: int = 10,
                  gamma: float = 0.99, ent_coef: float = 0.0, max_grad_norm: float = 0.5,
                  normalize_returns: bool = True, stats_window_size: int = 100,
                  tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
-                 verbose: int = 0, seed: int | None = None, device: torch.device | str = "cpu",
+                 verbose: int = 0, seed: int | None = None, device: torch.device | str = "auto",
                  _init_setup_model: bool = True) -> None:
         if n_episodes < 1:
             raise ValueError(f"n_episodes={n_episodes!r}: expected ≥ 1")
@@ -71,20 +104,22 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
             self._setup_model()
 
     def _make_buffer(self) -> EpisodeBuffer:
-        return EpisodeBuffer(self.observation_space, self.action_space, self.device,
-                             self.gamma, self.n_envs)
+        return EpisodeBuffer(self.n_episodes, self.observation_space, self.action_space,
+                             device=self.device, gamma=self.gamma, n_envs=self.n_envs)
 
     def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
                          rollout_buffer: EpisodeBuffer, n_rollout_steps: int) -> bool:
         """Step until ``n_episodes`` episodes are complete (``n_rollout_steps`` is ignored)."""
         assert self._last_obs is not None, "no previous observation"
-        if rollout_buffer.n_envs != env.num_envs:  # env replaced after loading
+        if (rollout_buffer.n_envs, rollout_buffer.buffer_size) != (env.num_envs,
+                                                                   self.n_episodes):
+            # env replaced after loading, or n_episodes changed
             rollout_buffer = self.rollout_buffer = self._make_buffer()
         self.policy.set_training_mode(False)
         rollout_buffer.reset()
         callback.on_rollout_start()
         state = self._last_seq_state
-        while len(rollout_buffer.complete) < self.n_episodes:
+        while not rollout_buffer.full:  # n_episodes complete
             actions, _, log_probs, entropy, state = self._act(state)
             actions_np = actions.cpu().numpy()
             new_obs, rewards, dones, infos = env.step(actions_np)

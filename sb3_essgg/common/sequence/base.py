@@ -1,4 +1,6 @@
-"""Pieces shared by :class:`RecurrentA2C` and :class:`REINFORCE`."""
+"""Pieces shared by :class:`~sb3_essgg.recurrent_a2c.RecurrentA2C` and
+:class:`~sb3_essgg.reinforce.REINFORCE`: policy checks, memory-state bookkeeping, episode-metric
+logging, gradient clipping and save exclusions."""
 
 from __future__ import annotations
 
@@ -11,8 +13,8 @@ from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import obs_as_tensor, safe_mean
 
+from sb3_essgg.common.sequence.type_aliases import SeqState
 from sb3_essgg.policies import SequenceActorCriticPolicy
-from sb3_essgg.policies.cores import SeqState
 
 
 class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
@@ -21,13 +23,14 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
     Logs ``rollout/node_recall_mean`` and ``rollout/steps_mean`` (from the env's
     ``info["episode_metrics"]``, over the last ``stats_window_size`` episodes) at every dump,
     beside SB3's ``rollout/ep_rew_mean`` / ``ep_len_mean`` (with a Monitor wrapper).
+
+    Subclasses set ``policy_aliases`` (from their ``policies.py``) and ``needs_critic``: whether
+    the policy must have a value head (:class:`~sb3_essgg.policies.SequenceActorCriticPolicy`)
+    or must not (:class:`~sb3_essgg.policies.SequenceActorPolicy`).
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
-        "SequencePolicy": SequenceActorCriticPolicy,
-        "MultiInputPolicy": SequenceActorCriticPolicy,
-        "MultiInputLstmPolicy": SequenceActorCriticPolicy,
-    }
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {}
+    needs_critic: ClassVar[bool] = True
     policy: SequenceActorCriticPolicy
 
     def _make_buffer(self) -> Any:
@@ -52,10 +55,21 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
                                      device=self.device)
             return self.policy.act(obs_tensor, state, starts)
 
-    def _init_sequence_state(self) -> None:
+    def _check_policy(self) -> None:
+        name, got = type(self).__name__, type(self.policy).__name__
         if not isinstance(self.policy, SequenceActorCriticPolicy):
-            raise ValueError(f"{type(self).__name__} needs a SequenceActorCriticPolicy, got "
-                             f"{type(self.policy).__name__}")
+            raise ValueError(f"{name} needs a sequence policy (sb3_essgg.policies), got {got}")
+        if self.policy.has_critic != self.needs_critic:
+            want = ("an actor-critic policy (SequenceActorCriticPolicy or a variant)"
+                    if self.needs_critic else
+                    "an actor-only policy (SequenceActorPolicy or a variant; a checkpoint "
+                    "saved with a value head, from before the actor-only policy, must be "
+                    "retrained)")
+            raise ValueError(f"{name} needs {want}, got {got}; its policy names: "
+                             f"{sorted(self.policy_aliases)}")
+
+    def _init_sequence_state(self) -> None:
+        self._check_policy()
         self._last_seq_state: SeqState = self.policy.initial_state(self.n_envs)
         self._recall_buffer: deque[float] = deque(maxlen=self._stats_window_size)
         self._steps_buffer: deque[float] = deque(maxlen=self._stats_window_size)
