@@ -84,6 +84,7 @@ def test_frames_round_trip(built_floorplan1):
     assert not np.array_equal(frames[0], frames[1])
 
 
+@pytest.mark.slow
 @needs_raw
 def test_resume_after_interruption(tmp_path, built_floorplan1):
     first = standin("FloorPlan1", fail_after_passes=100)

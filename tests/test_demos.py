@@ -63,6 +63,7 @@ def test_graph_only_by_default_and_compact(demo_dir):
     assert demo_path(demo_dir, "FloorPlan4", 0).stat().st_size < 100_000
 
 
+@pytest.mark.slow
 def test_resume_keeps_valid_files_and_redoes_the_rest(tmp_path, demo_dir):
     out = tmp_path / "d"
     generate(SCENES, per_scene=2, out=out, seed=0, progress=False)

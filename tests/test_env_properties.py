@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -12,8 +13,15 @@ from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.scenes import list_scenes
 
 SCENES = list_scenes()
-ENVS = {mode: gym.make("ESSGG-v0", scenes="all", observe_rgb=False, max_steps=40,
-                       visibility_update=mode) for mode in VISIBILITY_MODES}
+
+
+@pytest.fixture(scope="module")
+def envs() -> dict:
+    """One env over all kitchens per visibility mode (module-scoped: built once, not at import)."""
+    return {mode: gym.make("ESSGG-v0", scenes="all", observe_rgb=False, max_steps=40,
+                           visibility_update=mode) for mode in VISIBILITY_MODES}
+
+
 actions = st.lists(st.tuples(st.integers(0, 4), st.integers(0, 2)), min_size=1, max_size=60)
 
 
@@ -54,15 +62,16 @@ def _check_invariants(env, trace) -> int:
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(scene=st.sampled_from(SCENES), mode=st.sampled_from(VISIBILITY_MODES),
        seed=st.integers(0, 2**31 - 1), acts=actions)
-def test_invariants_hold_on_hypothesis_walks(scene, mode, seed, acts):
-    _check_invariants(ENVS[mode], _run(ENVS[mode], scene, seed, acts))
+def test_invariants_hold_on_hypothesis_walks(envs, scene, mode, seed, acts):
+    _check_invariants(envs[mode], _run(envs[mode], scene, seed, acts))
 
 
-def test_invariants_hold_on_long_random_walks():
+@pytest.mark.slow
+def test_invariants_hold_on_long_random_walks(envs):
     """Stop-free random walks (full 40-step episodes): every scene × mode, > 5,000 steps."""
     rng = np.random.default_rng(0)
     steps = 0
-    for env in ENVS.values():
+    for env in envs.values():
         for scene in SCENES:
             for _ in range(4):
                 acts = [(int(m), int(r)) for m, r in zip(rng.integers(1, 5, 40),
@@ -74,9 +83,9 @@ def test_invariants_hold_on_long_random_walks():
 
 @settings(max_examples=25, deadline=None)
 @given(scene=st.sampled_from(SCENES), seed=st.integers(0, 2**31 - 1), acts=actions)
-def test_same_seed_same_episode(scene, seed, acts):
-    a = _run(ENVS["every_step"], scene, seed, acts)
-    b = _run(ENVS["every_step"], scene, seed, acts)
+def test_same_seed_same_episode(envs, scene, seed, acts):
+    a = _run(envs["every_step"], scene, seed, acts)
+    b = _run(envs["every_step"], scene, seed, acts)
     assert len(a) == len(b)
     for (oa, ra, ia), (ob, rb, ib) in zip(a, b, strict=True):
         assert ra == rb and ia["pose"] == ib["pose"]

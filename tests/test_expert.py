@@ -152,6 +152,7 @@ def test_held_karp_equals_brute_force():
         assert local_search_path(d, start)[1] >= brute - 1e-9
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scene_name", SPLITS["all"])
 def test_aco_within_5_percent_of_exact_on_every_scene(scene_name):
     """Thesis-default MMAS (ants max(10, N), iterations max(200, 20N)) from two start poses."""
@@ -194,6 +195,7 @@ def test_expert_reaches_full_recall_and_stops(scene_name):
         assert len(actions) <= 40
 
 
+@pytest.mark.slow
 def test_expert_beats_random_walk_at_40_steps():
     expert_r, random_r = [], []
     for scene_name in SMALL:

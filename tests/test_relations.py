@@ -213,6 +213,7 @@ def records() -> dict[str, dict]:
     return {p.name.split(".")[0]: load_record(p) for p in sorted(RAW.glob("FloorPlan*.json.gz"))}
 
 
+@pytest.mark.slow
 @needs_raw
 def test_reproduces_the_shipped_edges(records):
     """Measured: 12 of 13 scenes exactly (same edges, same order); FloorPlan9 misses 12 of 116.
@@ -239,6 +240,7 @@ def test_reproduces_the_shipped_edges(records):
     assert overall.precision == 1.0 and overall.recall >= 0.99
 
 
+@pytest.mark.slow
 @needs_raw
 def test_other_readings_agree_worse(records):
     subset = [records[n] for n in ("FloorPlan1", "FloorPlan5", "FloorPlan13")]

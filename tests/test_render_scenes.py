@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+import pytest
 
 import sb3_essgg  # noqa: F401
 from sb3_essgg.scenes import load_scene
@@ -21,6 +22,7 @@ def _appears(scene, pose: int, obj: int, base: np.ndarray, lo, hi) -> bool:
     return bool(np.any(img != base))
 
 
+@pytest.mark.slow
 def test_recorded_visible_objects_appear_in_render():
     rng = np.random.default_rng(0)
     pairs = shown = 0

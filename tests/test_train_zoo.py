@@ -56,6 +56,7 @@ def test_eval_env_gets_the_config_env_kwargs(tmp_path):
         ["--conf-file", str(conf), "--env-kwargs", "observe_rgb:False"])
 
 
+@pytest.mark.slow
 def test_optimize_keeps_the_extractor(tmp_path):
     """-optimize with this project's sampler: trials build the ESSGGExtractor policy and the
     zoo's evaluation env reads the config's env kwargs (both broke with the zoo defaults)."""
@@ -71,6 +72,7 @@ def test_optimize_keeps_the_extractor(tmp_path):
     assert "vf_coef" in proc.stdout and list((tmp_path / "opt" / "a2c").glob("report_*"))
 
 
+@pytest.mark.slow
 def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
     conf = tmp_path / "tiny_a2c.py"
     conf.write_text(CONF)
