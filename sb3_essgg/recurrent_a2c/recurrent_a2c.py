@@ -27,25 +27,21 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm
+from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm, policy_aliases_of
 from sb3_essgg.common.sequence.buffers import SequenceRolloutBuffer
 from sb3_essgg.common.sequence.type_aliases import SequenceSamples
 from sb3_essgg.policies import SequenceActorCriticPolicy
 from sb3_essgg.policies.cores import select_state
-from sb3_essgg.recurrent_a2c.policies import (
-    MultiInputLstmPolicy,
-    MultiInputPolicy,
-    MultiInputTransformerPolicy,
-    SequencePolicy,
-)
+from sb3_essgg.recurrent_a2c import policies
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
 
 
 class RecurrentA2C(SequenceOnPolicyAlgorithm):
-    """A2C for actor-critic sequence policies (:class:`~sb3_essgg.policies.
-    SequenceActorCriticPolicy`: LSTM, Transformer or none), Dict observations and Discrete /
-    MultiDiscrete actions. Defaults are the thesis values (Table 8, Table 2's A2C columns).
+    """A2C for actor-critic sequence policies
+    (:class:`~sb3_essgg.policies.SequenceActorCriticPolicy`: LSTM, Transformer or none), Dict
+    observations and Discrete / MultiDiscrete actions. Defaults are the thesis values (Table 8,
+    Table 2's A2C columns).
 
     :param policy: the policy class or its name in :mod:`sb3_essgg.recurrent_a2c.policies`:
         ``"SequencePolicy"`` (core from ``policy_kwargs["sequence_model"]``, default LSTM),
@@ -74,12 +70,7 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         when loading).
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
-        "SequencePolicy": SequencePolicy,
-        "MultiInputLstmPolicy": MultiInputLstmPolicy,
-        "MultiInputTransformerPolicy": MultiInputTransformerPolicy,
-        "MultiInputPolicy": MultiInputPolicy,
-    }
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = policy_aliases_of(policies)
     needs_critic: ClassVar[bool] = True
     rollout_buffer: SequenceRolloutBuffer
 

@@ -23,16 +23,11 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm
+from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm, policy_aliases_of
 from sb3_essgg.common.sequence.buffers import EpisodeBuffer
 from sb3_essgg.common.sequence.type_aliases import EpisodeBatch
 from sb3_essgg.policies import SequenceActorPolicy
-from sb3_essgg.reinforce.policies import (
-    MultiInputLstmPolicy,
-    MultiInputPolicy,
-    MultiInputTransformerPolicy,
-    SequencePolicy,
-)
+from sb3_essgg.reinforce import policies
 
 SelfREINFORCE = TypeVar("SelfREINFORCE", bound="REINFORCE")
 
@@ -71,12 +66,7 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
         when loading).
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
-        "SequencePolicy": SequencePolicy,
-        "MultiInputLstmPolicy": MultiInputLstmPolicy,
-        "MultiInputTransformerPolicy": MultiInputTransformerPolicy,
-        "MultiInputPolicy": MultiInputPolicy,
-    }
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = policy_aliases_of(policies)
     needs_critic: ClassVar[bool] = False
     policy: SequenceActorPolicy
     rollout_buffer: EpisodeBuffer  # type: ignore[assignment]

@@ -5,6 +5,7 @@ logging, gradient clipping and save exclusions."""
 from __future__ import annotations
 
 from collections import deque
+from types import ModuleType
 from typing import Any, ClassVar
 
 import numpy as np
@@ -15,6 +16,15 @@ from stable_baselines3.common.utils import obs_as_tensor, safe_mean
 
 from sb3_essgg.common.sequence.type_aliases import SeqState
 from sb3_essgg.policies import SequenceActorCriticPolicy
+
+#: The policy names every sequence algorithm offers; its ``policies.py`` defines each.
+POLICY_NAMES = ("SequencePolicy", "MultiInputLstmPolicy", "MultiInputTransformerPolicy",
+                "MultiInputPolicy")
+
+
+def policy_aliases_of(policies: ModuleType) -> dict[str, type[BasePolicy]]:
+    """``policy_aliases`` of an algorithm: the :data:`POLICY_NAMES` of its ``policies.py``."""
+    return {name: getattr(policies, name) for name in POLICY_NAMES}
 
 
 class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
