@@ -3,6 +3,7 @@ learning a memory task, save/load, and rl-zoo training + evaluation end to end."
 
 from __future__ import annotations
 
+import copy
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +16,7 @@ from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.torch_layers import CombinedExtractor
+from stable_baselines3.common.utils import obs_as_tensor
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
 from sb3_essgg.checkpoints import experiment_dir
@@ -245,6 +247,45 @@ def test_a2c_update_equals_the_update_before_the_rework(sequence_model: str) -> 
     got = (float(delta.sum()), float(delta.abs().sum()), float(delta.norm()),
            float(delta @ weights))
     assert got == pytest.approx(A2C_UPDATE_BEFORE[sequence_model], abs=1e-5)
+
+
+@pytest.mark.parametrize("sequence_model", ["lstm", "transformer"])
+def test_a2c_update_equals_a_plain_computation(sequence_model: str) -> None:
+    """n-step returns written out, then SB3 A2C's loss, clip and step by hand on a copy."""
+    gamma, vf_coef, ent_coef = 0.9, 0.7, 0.05
+    kwargs = dict(tiny(sequence_model, False, 16), dropout=0.0,
+                  optimizer_class=torch.optim.SGD, optimizer_kwargs={})
+    model = RecurrentA2C("SequencePolicy", make_vec_env(EndEnv, n_envs=2, seed=0), n_steps=5,
+                         gamma=gamma, vf_coef=vf_coef, ent_coef=ent_coef, learning_rate=0.05,
+                         seed=0, device="cpu", policy_kwargs=kwargs)
+    model.learn(10)  # an update, so that this rollout starts from non-zero memory
+    _, callback = model._setup_learn(10, None, reset_num_timesteps=False)
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, model.n_steps)
+    buf, ref = model.rollout_buffer, copy.deepcopy(model.policy)
+    with torch.no_grad():  # R_T = V(s_T) unless the last step ended its episode
+        last = ref.predict_values(obs_as_tensor(model._last_obs, "cpu"), model._last_seq_state,
+                                  torch.as_tensor(model._last_episode_starts).float()).flatten()
+    ends = np.vstack([buf.episode_starts[1:], model._last_episode_starts[None]])
+    returns = np.zeros_like(buf.rewards)
+    following = last.numpy()
+    for t in range(4, -1, -1):
+        following = buf.rewards[t] + gamma * (1.0 - ends[t]) * following
+        returns[t] = following
+    np.testing.assert_allclose(buf.returns, returns, rtol=1e-5, atol=1e-6)
+    data = buf.sequences()
+    values, log_prob, entropy = ref.evaluate_actions(data.observations, data.actions,
+                                                     data.initial_state, data.episode_starts)
+    target = torch.as_tensor(returns).flatten()
+    advantage = target - torch.as_tensor(buf.values).flatten()
+    loss = (-(advantage * log_prob).mean() + vf_coef * (target - values.flatten()).square().mean()
+            - ent_coef * entropy.mean())
+    ref.optimizer.zero_grad()
+    loss.backward()
+    torch.nn.utils.clip_grad_norm_(ref.parameters(), 0.5)
+    ref.optimizer.step()
+    model.train()
+    for (name, a), b in zip(model.policy.named_parameters(), ref.parameters(), strict=True):
+        torch.testing.assert_close(a, b, atol=1e-6, rtol=1e-5, msg=name)
 
 
 @pytest.mark.slow

@@ -102,8 +102,8 @@ class LSTMCore(SequenceCore):
         starts = episode_starts.to(x.dtype)
         cuts = [0, *torch.nonzero(starts[1:].any(dim=1)).flatten().add(1).tolist(), x.shape[0]]
         outs = []
-        # oneDNN's LSTM re-lays out its weights on every call: ~4× slower for a single step
-        # and 3× for a replay cut at episode boundaries, so use the native kernel.
+        # oneDNN's LSTM re-lays out its weights on every call, which costs more than it saves
+        # on the short calls here (one step; a replay cut at episode starts): native kernel.
         with _mkldnn(False):
             for a, b in zip(cuts[:-1], cuts[1:], strict=False):
                 keep = (1.0 - starts[a]).view(1, -1, 1)

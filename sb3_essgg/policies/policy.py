@@ -131,7 +131,7 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
         self.trunk_arch = list(trunk_arch)
         if optimizer_kwargs is None and optimizer_class is torch.optim.Adam:
             # SB3's Adam default (eps 1e-5) with the fused kernel: one pass over all 15 M
-            # thesis parameters instead of a Python loop (bench/train_throughput.py).
+            # thesis parameters instead of a Python loop (timing: README, "Training throughput").
             optimizer_kwargs = {"eps": 1e-5, "fused": True}
         super().__init__(observation_space, action_space, lr_schedule,
                          net_arch=self._heads_arch(net_arch),
