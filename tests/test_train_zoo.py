@@ -147,7 +147,7 @@ def test_repo_hyperparams_build_and_learn(conf):
     assert env_kwargs["observe_rgb"] is False
     pk = dict(hp.pop("policy_kwargs"))
     pk["features_extractor_kwargs"] = {"vision": "none", "graph_hidden": 16}
-    pk["net_arch"] = {"pi": [16], "vf": [16]}
+    pk["net_arch"] = {k: [16] for k in pk.get("net_arch", {"pi": 0, "vf": 0})}
     if "lstm_hidden_size" in pk:
         pk["lstm_hidden_size"] = 16
     if "hidden_dim" in pk:  # SequencePolicy (recurrent_a2c, reinforce)

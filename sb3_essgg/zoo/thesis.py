@@ -50,7 +50,8 @@ def thesis_hyperparams(algo: str, sequence_model: str, vision: str = "cached"
             "hidden_dim": 512, "n_layers": 2, "n_heads": 4, "ff_dim": 512, "dropout": 0.1,
             "context_window": 40,
             "trunk_arch": [512, 512],
-            "net_arch": {"pi": [512], "vf": [512]},
+            # REINFORCE has no critic: its actor-only policy takes only the policy head.
+            "net_arch": {"pi": [512], "vf": [512]} if algo == "recurrent_a2c" else {"pi": [512]},
             "features_extractor_kwargs": {"vision": vision},
         },
         "env_kwargs": env_kwargs(STEP_PENALTY[(algo, sequence_model)], max_steps=40,
