@@ -182,6 +182,133 @@ def _row_spans(
     return lo, hi, area2
 
 
+def _camera_space(
+    bmin: np.ndarray, bmax: np.ndarray, cam: np.ndarray, s: float, c: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Camera-space coordinates (xc right, yc up, zc forward; metres) of every box corner.
+
+    ``bmin, bmax``: (N,3) world AABBs; ``cam``: (3,) camera position; ``s, c``: sine and cosine
+    of the heading. Returns three (N,8) arrays, corner order as in ``_CORNER_BITS``.
+    """
+    # Camera axes in world space: right = (c, 0, -s), up = +y, forward = (s, 0, c).
+    rel = np.where(_CORNER_BITS, bmax[:, None, :], bmin[:, None, :]) - cam  # (N,8,3)
+    xc = rel[..., 0] * c - rel[..., 2] * s
+    yc = rel[..., 1]
+    zc = rel[..., 0] * s + rel[..., 2] * c
+    return xc, yc, zc
+
+
+def _front_faces(
+    bmin: np.ndarray, bmax: np.ndarray, cam: np.ndarray, xc: np.ndarray, yc: np.ndarray,
+    zc: np.ndarray, camera: CameraConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The faces worth drawing, as ``(box_idx, face_idx)``, each (F,) int64.
+
+    Box-level culling first: the camera inside the box (see module docstring), the box wholly
+    behind the near plane, or wholly outside one side plane of the view frustum. Then back-face
+    culling: a face is kept only when the camera is strictly on its outer side.
+    """
+    f, near = camera.focal, camera.near
+    cx, cy = 0.5 * camera.width, 0.5 * camera.height
+    inside = np.all((bmin < cam) & (cam < bmax), axis=1)
+    keep = ~inside & (zc >= near).any(axis=1)
+    keep &= ~(f * xc + cx * zc < 0.0).all(axis=1)
+    keep &= ~(f * xc - cx * zc > 0.0).all(axis=1)
+    keep &= ~(f * yc - cy * zc > 0.0).all(axis=1)
+    keep &= ~(f * yc + cy * zc < 0.0).all(axis=1)
+    front = np.empty((len(bmin), 6), dtype=bool)
+    front[:, 0::2] = cam > bmax
+    front[:, 1::2] = cam < bmin
+    return np.nonzero(front & keep[:, None])
+
+
+def _face_polygons(
+    xc: np.ndarray, yc: np.ndarray, zc: np.ndarray, box_idx: np.ndarray, face_idx: np.ndarray,
+    camera: CameraConfig,
+) -> np.ndarray:
+    """(F,5,3) face polygons in pixel space: ``(u, v, camera-space depth)`` per vertex.
+
+    Padded to 5 vertices by repeating the last one (a repeated vertex adds a zero-length edge,
+    which constrains nothing). Only faces that straddle the near plane need a Python-level clip;
+    the rest are projected corners of the box. A face clipped away entirely is all ``inf``, so
+    its ROI comes out empty.
+    """
+    f, near = camera.focal, camera.near
+    cx, cy = 0.5 * camera.width, 0.5 * camera.height
+    zs = np.maximum(zc, near)  # only used for corners in front of the near plane
+    u, v = cx + f * xc / zs, cy - f * yc / zs
+    fidx = _FACE_CORNERS[face_idx]  # (F,4)
+    bidx = box_idx[:, None]
+    fz = zc[bidx, fidx]
+    polys = np.stack([u[bidx, fidx], v[bidx, fidx], fz], axis=-1)  # (F,4,3)
+    polys = np.concatenate([polys, polys[:, 3:]], axis=1)  # (F,5,3)
+    for i in np.nonzero(fz.min(axis=1) < near)[0].tolist():
+        cam_pts = np.stack([xc, yc, zc], axis=-1)[box_idx[i], fidx[i]]
+        poly = _clip([tuple(p) for p in cam_pts.tolist()], 2, near, True)  # 0, 3, 4 or 5 pts
+        if len(poly) < 3:
+            polys[i] = np.inf
+            continue
+        pa = np.array(poly + [poly[-1]] * (5 - len(poly)))
+        polys[i] = np.stack(
+            [cx + f * pa[:, 0] / pa[:, 2], cy - f * pa[:, 1] / pa[:, 2], pa[:, 2]], axis=-1
+        )
+    return polys
+
+
+def _face_rois(
+    pu: np.ndarray, pv: np.ndarray, width: int, height: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Per-face pixel ROI ``x0, x1, y0, y1`` (F,) each, float, half-open and clipped to the image.
+
+    ``pu, pv``: (F,M) polygon vertices in pixels. The ROI holds the pixels whose centres
+    ``i + 0.5`` lie in the polygon's bounding box.
+    """
+    with np.errstate(invalid="ignore"):  # inf polygons of fully clipped faces
+        x0 = np.clip(np.ceil(pu.min(axis=1) - 0.5), 0, width)
+        x1 = np.clip(np.floor(pu.max(axis=1) - 0.5) + 1, 0, width)
+        y0 = np.clip(np.ceil(pv.min(axis=1) - 0.5), 0, height)
+        y1 = np.clip(np.floor(pv.max(axis=1) - 0.5) + 1, 0, height)
+    return x0, x1, y0, y1
+
+
+def _face_depths(
+    bmin: np.ndarray, bmax: np.ndarray, cam: np.ndarray, s: float, c: float,
+    box_idx: np.ndarray, face_idx: np.ndarray, rx: np.ndarray, ry: np.ndarray,
+    zmin: np.ndarray, zmax: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Depth of each face's plane along the pixel rays: ``t_cols`` (F,W) and ``t_rows`` (F,H).
+
+    Ray-plane intersection: face plane n.p = d0 in camera space, pixel ray p = t (rx, ry, 1).
+    n is the face's outward world axis rotated into the camera: x faces (c, 0, s), y faces
+    (0, 1, 0), z faces (-s, 0, c), times the face's sign; so t depends on the column for x/z
+    faces (use ``t_cols``) and on the row for y faces (``t_rows``). d0 < 0 because the camera is
+    on the outer side. Depths are clipped to the face's depth range ``[zmin, zmax]`` (F,).
+    """
+    axis = np.array(_FACE_AXIS)[face_idx]
+    sign = np.array(_FACE_SIGN)[face_idx]
+    plane = np.where(sign > 0, bmax[box_idx, axis], bmin[box_idx, axis])
+    d0 = sign * (plane - cam[axis])
+    nx = np.select([axis == 0, axis == 2], [c, -s], 0.0) * sign
+    nz = np.select([axis == 0, axis == 2], [s, c], 0.0) * sign
+    den_cols = nx[:, None] * rx[None, :] + nz[:, None]  # (F,W), used by x/z faces
+    den_rows = sign[:, None] * ry[None, :]  # (F,H), used by y faces
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # Misses (den >= 0) only arise numerically at polygon edges; the clip to the polygon's
+        # depth range also bounds that.
+        t_cols = np.where(den_cols < 0.0, d0[:, None] / den_cols, np.inf)
+        t_rows = np.where(den_rows < 0.0, d0[:, None] / den_rows, np.inf)
+    t_cols = np.clip(t_cols, zmin[:, None], zmax[:, None])
+    t_rows = np.clip(t_rows, zmin[:, None], zmax[:, None])
+    return t_cols, t_rows
+
+
+def _face_colours(tids: np.ndarray, box_idx: np.ndarray, face_idx: np.ndarray) -> np.ndarray:
+    """(F,3) uint8 colour of each face: its box's type colour times the face's shade."""
+    base = np.array([type_colour(t) for t in tids.tolist()], dtype=np.float64)
+    colours = np.round(base[:, None, :] * FACE_SHADE[None, :, None]).astype(np.uint8)  # (N,6,3)
+    return colours[box_idx, face_idx]
+
+
 def render_view(
     box_min: np.ndarray,
     box_max: np.ndarray,
@@ -214,92 +341,26 @@ def render_view(
     rgb, zbuf = bg_rgb.copy(), bg_depth.copy()
     if len(bmin) == 0:
         return rgb, zbuf
-
-    w, h, f, near = camera.width, camera.height, camera.focal, camera.near
-    cx, cy = 0.5 * w, 0.5 * h
     cam = np.array([x, camera.camera_height, z], dtype=np.float64)
     s, c = math.sin(math.radians(heading_deg)), math.cos(math.radians(heading_deg))
-
-    # Camera-space corners: right = (c, 0, -s), up = +y, forward = (s, 0, c).
-    rel = np.where(_CORNER_BITS, bmax[:, None, :], bmin[:, None, :]) - cam  # (N,8,3)
-    xc = rel[..., 0] * c - rel[..., 2] * s
-    yc = rel[..., 1]
-    zc = rel[..., 0] * s + rel[..., 2] * c
-
-    # Box-level culling: the camera inside the box (see module docstring), the box wholly behind
-    # the near plane, or wholly outside one side plane of the view frustum.
-    inside = np.all((bmin < cam) & (cam < bmax), axis=1)
-    keep = ~inside & (zc >= near).any(axis=1)
-    keep &= ~(f * xc + cx * zc < 0.0).all(axis=1)
-    keep &= ~(f * xc - cx * zc > 0.0).all(axis=1)
-    keep &= ~(f * yc - cy * zc > 0.0).all(axis=1)
-    keep &= ~(f * yc + cy * zc < 0.0).all(axis=1)
-    # Back-face culling: a face is drawn only when the camera is strictly on its outer side.
-    front = np.empty((len(bmin), 6), dtype=bool)
-    front[:, 0::2] = cam > bmax
-    front[:, 1::2] = cam < bmin
-    box_idx, face_idx = np.nonzero(front & keep[:, None])
+    xc, yc, zc = _camera_space(bmin, bmax, cam, s, c)
+    box_idx, face_idx = _front_faces(bmin, bmax, cam, xc, yc, zc, camera)
     if len(box_idx) == 0:
         return rgb, zbuf
 
-    # Face polygons in pixel space, padded to 5 vertices by repeating the last one (a repeated
-    # vertex adds a zero-length edge, which constrains nothing). Only faces that straddle the
-    # near plane need a Python-level clip; the rest are projected corners of the box.
-    zs = np.maximum(zc, near)  # only used for corners in front of the near plane
-    u, v = cx + f * xc / zs, cy - f * yc / zs
-    fidx = _FACE_CORNERS[face_idx]  # (F,4)
-    bidx = box_idx[:, None]
-    fz = zc[bidx, fidx]
-    polys = np.stack([u[bidx, fidx], v[bidx, fidx], fz], axis=-1)  # (F,4,3)
-    polys = np.concatenate([polys, polys[:, 3:]], axis=1)  # (F,5,3)
-    for i in np.nonzero(fz.min(axis=1) < near)[0].tolist():
-        cam_pts = np.stack([xc, yc, zc], axis=-1)[box_idx[i], fidx[i]]
-        poly = _clip([tuple(p) for p in cam_pts.tolist()], 2, near, True)  # 0, 3, 4 or 5 pts
-        if len(poly) < 3:
-            polys[i] = np.inf  # no pixels: the ROI below comes out empty
-            continue
-        pa = np.array(poly + [poly[-1]] * (5 - len(poly)))
-        polys[i] = np.stack(
-            [cx + f * pa[:, 0] / pa[:, 2], cy - f * pa[:, 1] / pa[:, 2], pa[:, 2]], axis=-1
-        )
+    polys = _face_polygons(xc, yc, zc, box_idx, face_idx, camera)
     pu, pv, pz = polys[..., 0], polys[..., 1], polys[..., 2]
     with np.errstate(invalid="ignore"):  # inf polygons of fully clipped faces
-        lo_rows, hi_rows, area2 = _row_spans(pu, pv, _pixel_centres(h))
-    zmin, zmax = np.maximum(pz.min(axis=1), near), pz.max(axis=1)
-
-    # ROI: pixels whose centres (i + 0.5) lie in the polygon's bounding box.
-    with np.errstate(invalid="ignore"):
-        x0 = np.clip(np.ceil(pu.min(axis=1) - 0.5), 0, w)
-        x1 = np.clip(np.floor(pu.max(axis=1) - 0.5) + 1, 0, w)
-        y0 = np.clip(np.ceil(pv.min(axis=1) - 0.5), 0, h)
-        y1 = np.clip(np.floor(pv.max(axis=1) - 0.5) + 1, 0, h)
+        lo_rows, hi_rows, area2 = _row_spans(pu, pv, _pixel_centres(camera.height))
+    zmin, zmax = np.maximum(pz.min(axis=1), camera.near), pz.max(axis=1)
+    x0, x1, y0, y1 = _face_rois(pu, pv, camera.width, camera.height)
     draw = (x0 < x1) & (y0 < y1) & (np.abs(area2) > 1e-9) & (zmin < camera.max_depth)
+    t_cols, t_rows = _face_depths(bmin, bmax, cam, s, c, box_idx, face_idx, rx, ry, zmin, zmax)
+    face_col = _face_colours(tids, box_idx, face_idx)
 
-    # Ray-plane intersection: face plane n.p = d0 in camera space, pixel ray p = t (rx, ry, 1).
-    # n is the face's outward world axis rotated into the camera: x faces (c, 0, s), y faces
-    # (0, 1, 0), z faces (-s, 0, c), times the face's sign; so t depends on the column for x/z
-    # faces and on the row for y faces. d0 < 0 because the camera is on the outer side.
-    axis = np.array(_FACE_AXIS)[face_idx]
-    sign = np.array(_FACE_SIGN)[face_idx]
-    plane = np.where(sign > 0, bmax[box_idx, axis], bmin[box_idx, axis])
-    d0 = sign * (plane - cam[axis])
-    nx = np.select([axis == 0, axis == 2], [c, -s], 0.0) * sign
-    nz = np.select([axis == 0, axis == 2], [s, c], 0.0) * sign
-    den_cols = nx[:, None] * rx[None, :] + nz[:, None]  # (F,W), used by x/z faces
-    den_rows = sign[:, None] * ry[None, :]  # (F,H), used by y faces
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # Misses (den >= 0) only arise numerically at polygon edges; the clip to the polygon's
-        # depth range also bounds that.
-        t_cols = np.where(den_cols < 0.0, d0[:, None] / den_cols, np.inf)
-        t_rows = np.where(den_rows < 0.0, d0[:, None] / den_rows, np.inf)
-    t_cols = np.clip(t_cols, zmin[:, None], zmax[:, None])
-    t_rows = np.clip(t_rows, zmin[:, None], zmax[:, None])
-
-    base = np.array([type_colour(t) for t in tids.tolist()], dtype=np.float64)
-    colours = np.round(base[:, None, :] * FACE_SHADE[None, :, None]).astype(np.uint8)  # (N,6,3)
-    face_col = colours[box_idx, face_idx]
-    cols_px = _pixel_centres(w)
-    is_y = (axis == 1).tolist()
+    # z-test per face inside its ROI: the only per-face Python work.
+    cols_px = _pixel_centres(camera.width)
+    is_y = (np.array(_FACE_AXIS)[face_idx] == 1).tolist()
     rois = np.stack([x0, x1, y0, y1], axis=1)
     for i in np.nonzero(draw)[0].tolist():
         a0, a1, b0, b1 = (int(q) for q in rois[i])
