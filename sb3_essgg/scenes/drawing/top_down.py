@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -36,6 +37,103 @@ _PATH = (40, 90, 220)
 _START = (0, 160, 255)
 _END = (220, 30, 30)
 _TEXT = (20, 20, 20)
+
+
+@dataclass(frozen=True)
+class _MapFrame:
+    """World x-z rectangle ``[lo_xz, hi_xz]`` (metres) drawn at ``ppm`` pixels per metre."""
+
+    lo_xz: np.ndarray  # (2,) metres
+    hi_xz: np.ndarray  # (2,) metres
+    ppm: float
+
+    @property
+    def size_m(self) -> np.ndarray:
+        """(2,) extent in metres (x, z)."""
+        return self.hi_xz - self.lo_xz
+
+    @property
+    def shape_px(self) -> tuple[int, int]:
+        """``(width, height)`` of the map in pixels."""
+        width, height = (np.ceil(self.size_m * self.ppm).astype(int) + 1).tolist()
+        return width, height
+
+    def to_px(self, xz: np.ndarray) -> np.ndarray:
+        """(…,2) world x-z metres -> (…,2) int32 pixel (col, row); +z points up the image."""
+        xz = np.asarray(xz, dtype=np.float64)
+        col = (xz[..., 0] - self.lo_xz[0]) * self.ppm
+        row = (self.hi_xz[1] - xz[..., 1]) * self.ppm
+        return np.round(np.stack([col, row], axis=-1)).astype(np.int32)
+
+
+def _map_frame(cells: np.ndarray, bmin: np.ndarray, bmax: np.ndarray, poses: np.ndarray,
+               pixels_per_metre: int) -> _MapFrame:
+    """Union of grid cells (P,2), footprints (N,3 AABBs) and poses (T,3), plus ``MARGIN``;
+    around (0, 0) if all are empty. The scale is capped so no side exceeds ``MAX_SIDE``."""
+    half = GRID_SIZE / 2.0
+    lows = [cells - half, bmin[:, [0, 2]], poses[:, :2]]
+    highs = [cells + half, bmax[:, [0, 2]], poses[:, :2]]
+    lo_all, hi_all = np.concatenate(lows), np.concatenate(highs)
+    if len(lo_all) == 0:
+        lo_xz, hi_xz = np.zeros(2), np.zeros(2)
+    else:
+        lo_xz, hi_xz = lo_all.min(axis=0), hi_all.max(axis=0)
+    lo_xz, hi_xz = lo_xz - MARGIN, hi_xz + MARGIN
+    ppm = float(min(pixels_per_metre, MAX_SIDE / float((hi_xz - lo_xz).max())))
+    return _MapFrame(lo_xz, hi_xz, ppm)
+
+
+def _draw_cells(img: np.ndarray, frame: _MapFrame, cells: np.ndarray) -> None:
+    """Reachable cells (P,2 centres), shrunk by one pixel per side so the grid stays readable."""
+    half = GRID_SIZE / 2.0
+    to_px = frame.to_px
+    for (c0, r1), (c1, r0) in zip(to_px(cells - half), to_px(cells + half), strict=True):
+        cv2.rectangle(img, (int(c0) + 1, int(r0) + 1), (int(c1) - 1, int(r1) - 1), _CELL, -1)
+
+
+def _draw_footprints(img: np.ndarray, frame: _MapFrame, bmin: np.ndarray, bmax: np.ndarray,
+                     seen: np.ndarray) -> None:
+    """Footprints of (N,3) AABBs, largest first so that small objects on top of big ones stay
+    visible; filled green where ``seen`` (N,) else grey; huge ones only outlined."""
+    area = np.prod(bmax[:, [0, 2]] - bmin[:, [0, 2]], axis=1)
+    huge = area > HUGE_FOOTPRINT * float(np.prod(frame.size_m))
+    p_lo, p_hi = frame.to_px(bmin[:, [0, 2]]), frame.to_px(bmax[:, [0, 2]])
+    for i in np.argsort(-area, kind="stable").tolist():
+        top_left = (int(p_lo[i, 0]), int(p_hi[i, 1]))
+        bottom_right = (int(p_hi[i, 0]), int(p_lo[i, 1]))
+        if huge[i]:
+            cv2.rectangle(img, top_left, bottom_right, _HUGE_EDGE, 1)
+            continue
+        fill, edge = (_SEEN_FILL, _SEEN_EDGE) if seen[i] else (_UNSEEN_FILL, _UNSEEN_EDGE)
+        cv2.rectangle(img, top_left, bottom_right, fill, -1)
+        cv2.rectangle(img, top_left, bottom_right, edge, 1)
+
+
+def _draw_trajectory(img: np.ndarray, frame: _MapFrame, poses: np.ndarray) -> None:
+    """Poses (T,3) ``(x, z, heading_deg)``: polyline, a short heading arrow per pose, then the
+    start (circle) and end (square) markers on top. Nothing for T = 0."""
+    if not len(poses):
+        return
+    pts = frame.to_px(poses[:, :2])
+    if len(pts) > 1:
+        cv2.polylines(img, [pts.reshape(-1, 1, 2)], False, _PATH, 2, cv2.LINE_AA)
+    rad = np.radians(poses[:, 2])
+    tips = frame.to_px(poses[:, :2] + 0.18 * np.stack([np.sin(rad), np.cos(rad)], axis=1))
+    for p, q in zip(pts.tolist(), tips.tolist(), strict=True):
+        cv2.arrowedLine(img, tuple(p), tuple(q), _PATH, 1, cv2.LINE_AA, 0, 0.4)
+    marker = max(4, int(round(0.08 * frame.ppm)))
+    cv2.circle(img, tuple(pts[0].tolist()), marker, _START, -1, cv2.LINE_AA)
+    end = pts[-1].tolist()
+    cv2.rectangle(
+        img, (end[0] - marker, end[1] - marker), (end[0] + marker, end[1] + marker), _END, -1
+    )
+
+
+def _with_banner(img: np.ndarray, title: str) -> np.ndarray:
+    """``img`` (H,W,3) with a 28-pixel title banner stacked above it."""
+    banner = np.full((28, img.shape[1], 3), _BACKGROUND, dtype=np.uint8)
+    cv2.putText(banner, title, (6, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, _TEXT, 1, cv2.LINE_AA)
+    return np.concatenate([banner, img], axis=0)
 
 
 def top_down(
@@ -76,68 +174,14 @@ def top_down(
     cells = np.asarray(reachable_xz, dtype=np.float64).reshape(-1, 2)
     poses = np.asarray(trajectory, dtype=np.float64).reshape(-1, 3)
 
-    # Extent: union of grid cells, footprints and poses, plus a margin; (0, 0) if all are empty.
-    half = GRID_SIZE / 2.0
-    lows = [cells - half, bmin[:, [0, 2]], poses[:, :2]]
-    highs = [cells + half, bmax[:, [0, 2]], poses[:, :2]]
-    lo_all, hi_all = np.concatenate(lows), np.concatenate(highs)
-    if len(lo_all) == 0:
-        lo_xz, hi_xz = np.zeros(2), np.zeros(2)
-    else:
-        lo_xz, hi_xz = lo_all.min(axis=0), hi_all.max(axis=0)
-    lo_xz, hi_xz = lo_xz - MARGIN, hi_xz + MARGIN
-    size_m = hi_xz - lo_xz
-    ppm = float(min(pixels_per_metre, MAX_SIDE / float(size_m.max())))
-    width, height = (np.ceil(size_m * ppm).astype(int) + 1).tolist()
-
-    def to_px(xz: np.ndarray) -> np.ndarray:
-        """(…,2) world x-z metres -> (…,2) int32 pixel (col, row); +z points up the image."""
-        xz = np.asarray(xz, dtype=np.float64)
-        col = (xz[..., 0] - lo_xz[0]) * ppm
-        row = (hi_xz[1] - xz[..., 1]) * ppm
-        return np.round(np.stack([col, row], axis=-1)).astype(np.int32)
-
+    frame = _map_frame(cells, bmin, bmax, poses, pixels_per_metre)
+    width, height = frame.shape_px
     img = np.full((height, width, 3), _BACKGROUND, dtype=np.uint8)
-
-    # Reachable cells, shrunk by one pixel per side so the grid stays readable.
-    for (c0, r1), (c1, r0) in zip(to_px(cells - half), to_px(cells + half), strict=True):
-        cv2.rectangle(img, (int(c0) + 1, int(r0) + 1), (int(c1) - 1, int(r1) - 1), _CELL, -1)
-
-    # Footprints, largest first so that small objects on top of big ones stay visible.
-    area = np.prod(bmax[:, [0, 2]] - bmin[:, [0, 2]], axis=1)
-    huge = area > HUGE_FOOTPRINT * float(np.prod(size_m))
-    p_lo, p_hi = to_px(bmin[:, [0, 2]]), to_px(bmax[:, [0, 2]])
-    for i in np.argsort(-area, kind="stable").tolist():
-        top_left = (int(p_lo[i, 0]), int(p_hi[i, 1]))
-        bottom_right = (int(p_hi[i, 0]), int(p_lo[i, 1]))
-        if huge[i]:
-            cv2.rectangle(img, top_left, bottom_right, _HUGE_EDGE, 1)
-            continue
-        fill, edge = (_SEEN_FILL, _SEEN_EDGE) if seen_arr[i] else (_UNSEEN_FILL, _UNSEEN_EDGE)
-        cv2.rectangle(img, top_left, bottom_right, fill, -1)
-        cv2.rectangle(img, top_left, bottom_right, edge, 1)
-
-    # Trajectory: polyline, a short heading arrow per pose, then start/end markers on top.
-    if len(poses):
-        pts = to_px(poses[:, :2])
-        if len(pts) > 1:
-            cv2.polylines(img, [pts.reshape(-1, 1, 2)], False, _PATH, 2, cv2.LINE_AA)
-        rad = np.radians(poses[:, 2])
-        tips = to_px(poses[:, :2] + 0.18 * np.stack([np.sin(rad), np.cos(rad)], axis=1))
-        for p, q in zip(pts.tolist(), tips.tolist(), strict=True):
-            cv2.arrowedLine(img, tuple(p), tuple(q), _PATH, 1, cv2.LINE_AA, 0, 0.4)
-        marker = max(4, int(round(0.08 * ppm)))
-        cv2.circle(img, tuple(pts[0].tolist()), marker, _START, -1, cv2.LINE_AA)
-        end = pts[-1].tolist()
-        cv2.rectangle(
-            img, (end[0] - marker, end[1] - marker), (end[0] + marker, end[1] + marker), _END, -1
-        )
-
+    _draw_cells(img, frame, cells)
+    _draw_footprints(img, frame, bmin, bmax, seen_arr)
+    _draw_trajectory(img, frame, poses)
     if title:
-        banner = np.full((28, width, 3), _BACKGROUND, dtype=np.uint8)
-        cv2.putText(banner, title, (6, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, _TEXT, 1, cv2.LINE_AA)
-        img = np.concatenate([banner, img], axis=0)
-
+        img = _with_banner(img, title)
     if path is not None:
         _write_png_atomic(img, path)
     return img
