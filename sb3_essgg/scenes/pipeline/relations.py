@@ -18,7 +18,7 @@ from __future__ import annotations
 import argparse
 import gzip
 import json
-from collections.abc import Callable, Iterable, Iterator, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -158,16 +158,110 @@ def placement_relation(item: dict, support_type: str) -> str:
     return "on"
 
 
-def _position_pair(i: int, j: int, dist: np.ndarray, dist_xz: np.ndarray, point: np.ndarray,
-                   rules: Rules, add_pair: Callable[[int, int, str, str], None]) -> None:
-    """close_by / above / below between two objects with the same first parent receptacle."""
-    if dist[i, j] < rules.close_by:
-        add_pair(i, j, "close_by", "close_by")
-    if dist_xz[i, j] < rules.above_xz:
-        if point[i, 1] > point[j, 1] + rules.above_gap:
-            add_pair(i, j, "above", "below")
-        elif point[j, 1] > point[i, 1] + rules.above_gap:
-            add_pair(j, i, "above", "below")
+@dataclass(frozen=True)
+class _FrameGeometry:
+    """The K visible objects of one frame as arrays (metres, AI2-THOR world axes)."""
+
+    objs: list[dict]
+    ids: list[str]  # normalised ids (dots)
+    types: list[str]
+    centre: np.ndarray  # (K,3) AABB centres
+    lo: np.ndarray  # (K,3) AABB minima
+    hi: np.ndarray  # (K,3) AABB maxima
+    point: np.ndarray  # (K,3) the points distances are measured between (see Rules.point)
+    dist: np.ndarray  # (K,K) distance between points
+    dist_xz: np.ndarray  # (K,K) horizontal (x-z) distance between points
+
+    @classmethod
+    def of(cls, objs: list[dict], rules: Rules) -> _FrameGeometry:
+        box = [o["axisAlignedBoundingBox"] for o in objs]
+        centre = np.array([[b["center"][a] for a in "xyz"] for b in box], dtype=np.float64)
+        size = np.array([[b["size"][a] for a in "xyz"] for b in box], dtype=np.float64)
+        point = centre if rules.point == "aabb" else np.array(
+            [[o["position"][a] for a in "xyz"] for o in objs], dtype=np.float64)
+        diff = point[:, None, :] - point[None, :, :]
+        return cls(objs, [_normalise_id(o["objectId"]) for o in objs],
+                   [o["objectType"] for o in objs], centre, centre - size / 2, centre + size / 2,
+                   point, np.linalg.norm(diff, axis=-1), np.linalg.norm(diff[..., [0, 2]], axis=-1))
+
+
+class _RelationSet:
+    """Ordered set of relation triples between the objects of one frame (by index) or Wall."""
+
+    def __init__(self, ids: list[str]) -> None:
+        self.ids = ids
+        self.out: dict[Relation, None] = {}
+
+    def add(self, i: int, j: int | str, rel: str) -> None:
+        self.out[(self.ids[i], self.ids[j] if isinstance(j, int) else j, rel)] = None
+
+    def add_pair(self, i: int, j: int, rel: str, inverse: str) -> None:
+        self.add(i, j, rel)
+        self.add(j, i, inverse)
+
+    def add_wall_pair(self, i: int, rel: str, inverse: str) -> None:
+        """``i --rel--> Wall`` and ``Wall --inverse--> i``."""
+        self.add(i, WALL_ID, rel)
+        self.out[(WALL_ID, self.ids[i], inverse)] = None
+
+
+def _support_relations(g: _FrameGeometry, rules: Rules, rs: _RelationSet) -> None:
+    """supported_by / supports and the placement relations / has_on_top: item i on support j
+    when i's xz footprint lies within j's (± tolerance) and i is a little above j."""
+    t = rules.footprint_tol
+    lo, hi, centre = g.lo, g.hi, g.centre
+    inside = np.all((lo[:, None, [0, 2]] >= lo[None, :, [0, 2]] - t)
+                    & (hi[:, None, [0, 2]] <= hi[None, :, [0, 2]] + t), axis=-1)
+    if rules.dy_mode == "center":
+        dy = centre[:, None, 1] - centre[None, :, 1]
+    else:
+        dy = lo[:, None, 1] - hi[None, :, 1]
+    is_support = np.array([x in SUPPORT_TYPES for x in g.types])
+    is_item = np.array([(x in rules.item_types) if rules.item_types is not None
+                        else x not in SUPPORT_TYPES for x in g.types])
+    other = ~np.eye(len(g.types), dtype=bool)
+    candidate = is_item[:, None] & is_support[None, :] & other & inside & (dy > rules.dy_min)
+    for i, j in zip(*np.nonzero(candidate & (dy < rules.dy_support)), strict=True):
+        rs.add_pair(int(i), int(j), "supported_by", "supports")
+    for j, i in zip(*np.nonzero((candidate & (dy < rules.dy_placement)).T), strict=True):
+        rs.add_pair(int(i), int(j), placement_relation(g.objs[i], g.types[j]), "has_on_top")
+
+
+def _receptacle_relations(g: _FrameGeometry, rules: Rules, rs: _RelationSet) -> None:
+    """close_by and above / below between objects with the same first parent receptacle."""
+    groups: dict[str, list[int]] = {}  # by first parent, in first-appearance order
+    for i, o in enumerate(g.objs):
+        if o.get("parentReceptacles"):
+            groups.setdefault(o["parentReceptacles"][0], []).append(i)
+    for group in groups.values():
+        for a, i in enumerate(group):
+            for j in group[a + 1:]:
+                if g.dist[i, j] < rules.close_by:
+                    rs.add_pair(i, j, "close_by", "close_by")
+                if g.dist_xz[i, j] < rules.above_xz:
+                    if g.point[i, 1] > g.point[j, 1] + rules.above_gap:
+                        rs.add_pair(i, j, "above", "below")
+                    elif g.point[j, 1] > g.point[i, 1] + rules.above_gap:
+                        rs.add_pair(j, i, "above", "below")
+
+
+def _attachment_relations(g: _FrameGeometry, rules: Rules, rs: _RelationSet) -> None:
+    """attach_on / has_attachment, part_of / has_part: per whole type, the first object (frame
+    order, not the nearest) within the radius — as the recording did."""
+    types = g.types
+    for table, radius, rel, inverse in ((ATTACHMENTS, rules.attach, "attach_on", "has_attachment"),
+                                        (COMPONENTS, rules.part, "part_of", "has_part")):
+        for i, kind in enumerate(types):
+            for whole in table.get(kind, ()):
+                if whole == WALL_ID:
+                    if rules.wall_attachment:
+                        rs.add_wall_pair(i, rel, inverse)
+                    continue
+                for j in range(len(types)):
+                    if j != i and types[j] == whole and g.dist[i, j] < radius:
+                        rs.add_pair(i, j, rel, inverse)
+                        if rules.first_match_only:
+                            break
 
 
 def extract_relations(objects: Sequence[dict], rules: Rules = DEFAULT_RULES) -> list[Relation]:
@@ -177,86 +271,25 @@ def extract_relations(objects: Sequence[dict], rules: Rules = DEFAULT_RULES) -> 
     order; relations to the pseudo-node ``"Wall"`` are included (the converter drops them).
     """
     objs = [o for o in objects if o.get("visible", True)]
-    k = len(objs)
-    if k == 0:
+    if not objs:
         return []
-    ids = [_normalise_id(o["objectId"]) for o in objs]
-    types = [o["objectType"] for o in objs]
-    box = [o["axisAlignedBoundingBox"] for o in objs]
-    centre = np.array([[b["center"][a] for a in "xyz"] for b in box], dtype=np.float64)
-    size = np.array([[b["size"][a] for a in "xyz"] for b in box], dtype=np.float64)
-    point = centre if rules.point == "aabb" else np.array(
-        [[o["position"][a] for a in "xyz"] for o in objs], dtype=np.float64)
-    lo, hi = centre - size / 2, centre + size / 2
-    diff = point[:, None, :] - point[None, :, :]
-    dist = np.linalg.norm(diff, axis=-1)
-    dist_xz = np.linalg.norm(diff[..., [0, 2]], axis=-1)
-    other = ~np.eye(k, dtype=bool)
-    out: dict[Relation, None] = {}  # ordered set
-
-    def add(i: int, j: int | str, rel: str) -> None:
-        out[(ids[i], ids[j] if isinstance(j, int) else j, rel)] = None
-
-    def add_pair(i: int, j: int, rel: str, inverse: str) -> None:
-        add(i, j, rel)
-        add(j, i, inverse)
-
-    # Support: item i on support j. inside[i, j]: i's xz footprint within j's (± tolerance).
-    t = rules.footprint_tol
-    inside = np.all((lo[:, None, [0, 2]] >= lo[None, :, [0, 2]] - t)
-                    & (hi[:, None, [0, 2]] <= hi[None, :, [0, 2]] + t), axis=-1)
-    if rules.dy_mode == "center":
-        dy = centre[:, None, 1] - centre[None, :, 1]
-    else:
-        dy = lo[:, None, 1] - hi[None, :, 1]
-    is_support = np.array([x in SUPPORT_TYPES for x in types])
-    is_item = np.array([(x in rules.item_types) if rules.item_types is not None
-                        else x not in SUPPORT_TYPES for x in types])
-    candidate = is_item[:, None] & is_support[None, :] & other & inside & (dy > rules.dy_min)
-    for i, j in zip(*np.nonzero(candidate & (dy < rules.dy_support)), strict=True):
-        add_pair(int(i), int(j), "supported_by", "supports")
-    for j, i in zip(*np.nonzero((candidate & (dy < rules.dy_placement)).T), strict=True):
-        add_pair(int(i), int(j), placement_relation(objs[i], types[j]), "has_on_top")
-
+    g = _FrameGeometry.of(objs, rules)
+    rs = _RelationSet(g.ids)
+    _support_relations(g, rules, rs)
     # Hanging on the pseudo-node Wall (AI2-THOR has no wall objects, so it is always assumed).
-    for i, kind in enumerate(types):
+    for i, kind in enumerate(g.types):
         if kind in HANGING:
-            add(i, WALL_ID, HANGING[kind])
-            out[(WALL_ID, ids[i], f"supports_{HANGING[kind]}")] = None
-
-    # Same first parent receptacle: close_by, above/below.
-    groups: dict[str, list[int]] = {}  # by first parent, in first-appearance order
-    for i, o in enumerate(objs):
-        if o.get("parentReceptacles"):
-            groups.setdefault(o["parentReceptacles"][0], []).append(i)
-    for group in groups.values():
-        for a, i in enumerate(group):
-            for j in group[a + 1:]:
-                _position_pair(i, j, dist, dist_xz, point, rules, add_pair)
-
+            rs.add_wall_pair(i, HANGING[kind], f"supports_{HANGING[kind]}")
+    _receptacle_relations(g, rules, rs)
     # connects_to: neighbouring furniture pieces of the same type.
+    k = len(objs)
     for i in range(k):
         for j in range(i + 1, k):
-            if types[i] in CONNECTABLE and types[i] == types[j] and dist[i, j] < rules.connect:
-                add_pair(i, j, "connects_to", "connects_to")
-
-    # attach_on / has_attachment, part_of / has_part: per whole type, the first object (frame
-    # order, not the nearest) within the radius — as the recording did.
-    for table, radius, rel, inverse in ((ATTACHMENTS, rules.attach, "attach_on", "has_attachment"),
-                                        (COMPONENTS, rules.part, "part_of", "has_part")):
-        for i, kind in enumerate(types):
-            for whole in table.get(kind, ()):
-                if whole == WALL_ID:
-                    if rules.wall_attachment:
-                        add(i, WALL_ID, rel)
-                        out[(WALL_ID, ids[i], inverse)] = None
-                    continue
-                for j in range(k):
-                    if j != i and types[j] == whole and dist[i, j] < radius:
-                        add_pair(i, j, rel, inverse)
-                        if rules.first_match_only:
-                            break
-    return list(out)
+            if (g.types[i] in CONNECTABLE and g.types[i] == g.types[j]
+                    and g.dist[i, j] < rules.connect):
+                rs.add_pair(i, j, "connects_to", "connects_to")
+    _attachment_relations(g, rules, rs)
+    return list(rs.out)
 
 
 def union_relations(frames: Iterable[Sequence[dict]], rules: Rules = DEFAULT_RULES
