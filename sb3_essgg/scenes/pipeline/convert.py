@@ -50,28 +50,19 @@ def parse_viewpoint_key(key: str) -> tuple[float, float, int]:
     return float(pos["x"]), float(pos["z"]), int(m.group(2)) % 360
 
 
-def scene_from_record(name: str, record: dict, where: str = "") -> Scene:
-    """Build a :class:`Scene` from one decoded source JSON object."""
-    where = where or name
+def _error(where: str, fieldname: str, msg: str) -> SceneFormatError:
+    return SceneFormatError(f"{where}: field {fieldname!r}: {msg}")
+
+
+def _node_arrays(nodes: list[dict], index: dict[str, int], where: str) -> dict[str, np.ndarray]:
+    """Per-node Scene fields of the N recorded nodes: ``object_types`` (N,), ``positions``,
+    ``aabb_center``, ``aabb_size`` (N,3) metres, ``parent`` (N,) node index or -1, ``flags``
+    (N, len(FLAG_NAMES))."""
     types = {t: i for i, t in enumerate(OBJECT_TYPES)}
-    rels = {r: i for i, r in enumerate(RELATION_TYPES)}
-
-    def fail(fieldname: str, msg: str) -> SceneFormatError:
-        return SceneFormatError(f"{where}: field {fieldname!r}: {msg}")
-
-    for key in ("nodes", "edges", "viewpoint_to_objects"):
-        if key not in record:
-            raise fail(key, "missing")
-    nodes = record["nodes"]
-    ids = [n["object_id"] for n in nodes]
-    index = {oid: i for i, oid in enumerate(ids)}
-    if len(index) != len(ids):
-        raise fail("nodes", "duplicate object_id")
-
     obj_types, positions, centers, sizes, parents, flags = [], [], [], [], [], []
     for i, n in enumerate(nodes):
         if n["name"] not in types:
-            raise fail(f"nodes[{i}].name", f"unknown object type {n['name']!r}")
+            raise _error(where, f"nodes[{i}].name", f"unknown object type {n['name']!r}")
         props = n["properties"]
         box = props["axisAlignedBoundingBox"]
         obj_types.append(types[n["name"]])
@@ -82,30 +73,52 @@ def scene_from_record(name: str, record: dict, where: str = "") -> Scene:
         first = (props.get("parentReceptacles") or [None])[0]
         parents.append(index.get(first.replace(",", "."), -1) if first else -1)
         flags.append([bool(props.get(f, False)) for f in FLAG_NAMES])
+    return {
+        "object_types": np.array(obj_types, dtype=np.int16),
+        "positions": np.array(positions, dtype=np.float32).reshape(-1, 3),
+        "aabb_center": np.array(centers, dtype=np.float32).reshape(-1, 3),
+        "aabb_size": np.array(sizes, dtype=np.float32).reshape(-1, 3),
+        "parent": np.array(parents, dtype=np.int16),
+        "flags": np.array(flags, dtype=bool).reshape(-1, len(FLAG_NAMES)),
+    }
 
-    edges, edge_types, n_wall = [], [], 0
-    for j, e in enumerate(record["edges"]):
+
+def _edge_arrays(edges: list[dict], index: dict[str, int], where: str
+                 ) -> tuple[np.ndarray, np.ndarray, int]:
+    """``(edges (E,2) int16 node indices, edge_types (E,) int8, number of dropped Wall edges)``."""
+    rels = {r: i for i, r in enumerate(RELATION_TYPES)}
+    pairs, edge_types, n_wall = [], [], 0
+    for j, e in enumerate(edges):
         if WALL_ID in (e["source"], e["target"]):
             n_wall += 1
             continue
         for end in ("source", "target"):
             if e[end] not in index:
-                raise fail(f"edges[{j}].{end}", f"unknown object id {e[end]!r}")
+                raise _error(where, f"edges[{j}].{end}", f"unknown object id {e[end]!r}")
         if e["relation"] not in rels:
-            raise fail(f"edges[{j}].relation", f"unknown relation {e['relation']!r}")
-        edges.append([index[e["source"]], index[e["target"]]])
+            raise _error(where, f"edges[{j}].relation", f"unknown relation {e['relation']!r}")
+        pairs.append([index[e["source"]], index[e["target"]]])
         edge_types.append(rels[e["relation"]])
+    return (np.array(pairs, dtype=np.int16).reshape(-1, 2), np.array(edge_types, dtype=np.int8),
+            n_wall)
 
+
+def _visibility_csr(viewpoints: dict[str, list[dict]], index: dict[str, int], where: str
+                    ) -> dict[str, np.ndarray]:
+    """The recorded soft visibility as CSR over poses: ``grid_xz`` (P,2) sorted positions,
+    ``vis_indptr`` (4P+1,), ``vis_objects`` / ``vis_values`` (M,); pose ``p·4 + k`` is position
+    p at heading 90·k, and every position must have all four headings."""
     per_pose: dict[tuple[float, float, int], list[tuple[int, float]]] = {}
-    for key, entries in record["viewpoint_to_objects"].items():
+    for key, entries in viewpoints.items():
         x, z, h = parse_viewpoint_key(key)
         if h % 90:
-            raise fail("viewpoint_to_objects", f"heading {h} in {key!r} is not a multiple of 90")
+            raise _error(where, "viewpoint_to_objects",
+                         f"heading {h} in {key!r} is not a multiple of 90")
         seen = []
         for ent in entries:
             ((oid, v),) = ent.items()
             if oid not in index:
-                raise fail(f"viewpoint_to_objects[{key!r}]", f"unknown object id {oid!r}")
+                raise _error(where, f"viewpoint_to_objects[{key!r}]", f"unknown object id {oid!r}")
             seen.append((index[oid], float(v)))
         per_pose[(x, z, h)] = seen
     grid = sorted({(x, z) for x, z, _ in per_pose})
@@ -113,30 +126,36 @@ def scene_from_record(name: str, record: dict, where: str = "") -> Scene:
     for x, z in grid:
         for k in range(N_HEADINGS):
             if (x, z, 90 * k) not in per_pose:
-                raise fail("viewpoint_to_objects", f"pose x={x} z={z} heading={90 * k} missing")
+                raise _error(where, "viewpoint_to_objects",
+                             f"pose x={x} z={z} heading={90 * k} missing")
             entries = per_pose[(x, z, 90 * k)]
             vis_obj += [o for o, _ in entries]
             vis_val += [v for _, v in entries]
             indptr.append(len(vis_obj))
+    return {
+        "grid_xz": np.array(grid, dtype=np.float32).reshape(-1, 2),
+        "vis_indptr": np.array(indptr, dtype=np.int32),
+        "vis_objects": np.array(vis_obj, dtype=np.int16),
+        "vis_values": np.array(vis_val, dtype=np.float64),
+    }
 
-    return Scene(
-        name=name,
-        object_ids=np.array(ids),
-        object_types=np.array(obj_types, dtype=np.int16),
-        positions=np.array(positions, dtype=np.float32).reshape(-1, 3),
-        aabb_center=np.array(centers, dtype=np.float32).reshape(-1, 3),
-        aabb_size=np.array(sizes, dtype=np.float32).reshape(-1, 3),
-        parent=np.array(parents, dtype=np.int16),
-        flags=np.array(flags, dtype=bool).reshape(-1, len(FLAG_NAMES)),
-        edges=np.array(edges, dtype=np.int16).reshape(-1, 2),
-        edge_types=np.array(edge_types, dtype=np.int8),
-        grid_xz=np.array(grid, dtype=np.float32).reshape(-1, 2),
-        vis_indptr=np.array(indptr, dtype=np.int32),
-        vis_objects=np.array(vis_obj, dtype=np.int16),
-        vis_values=np.array(vis_val, dtype=np.float64),
-        grid_size=GRID_SIZE,
-        n_dropped_wall_edges=n_wall,
-    )
+
+def scene_from_record(name: str, record: dict, where: str = "") -> Scene:
+    """Build a :class:`Scene` from one decoded source JSON object."""
+    where = where or name
+    for key in ("nodes", "edges", "viewpoint_to_objects"):
+        if key not in record:
+            raise _error(where, key, "missing")
+    ids = [n["object_id"] for n in record["nodes"]]
+    index = {oid: i for i, oid in enumerate(ids)}
+    if len(index) != len(ids):
+        raise _error(where, "nodes", "duplicate object_id")
+    nodes = _node_arrays(record["nodes"], index, where)
+    edges, edge_types, n_wall = _edge_arrays(record["edges"], index, where)
+    visibility = _visibility_csr(record["viewpoint_to_objects"], index, where)
+    return Scene(name=name, object_ids=np.array(ids), **nodes, edges=edges,
+                 edge_types=edge_types, **visibility, grid_size=GRID_SIZE,
+                 n_dropped_wall_edges=n_wall)
 
 
 def convert_file(src: str | Path) -> Scene:
