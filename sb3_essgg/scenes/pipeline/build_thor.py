@@ -138,6 +138,31 @@ class _Progress:
             return None
 
 
+def _record_pose(controller: Any, position: dict, k: int, frame_path: Path | None,
+                 what: str) -> dict[str, Any]:
+    """Teleport to ``position`` at heading 90·k (standing, horizon 0), ``Pass``, and return the
+    pose record: ``ok``, ``error`` and the slimmed ``objects`` reported visible. A failed
+    Teleport gives ``{"ok": False, "error": …}``. With ``frame_path`` the RGB frame is encoded
+    (format from the suffix) and written there first: the pose file, written after this
+    returns, is what marks the pose as complete."""
+    event = controller.step(action="Teleport", position=dict(position),
+                            rotation={"x": 0.0, "y": float(90 * k), "z": 0.0},
+                            horizon=0.0, standing=True, forceAction=True)
+    if not event.metadata.get("lastActionSuccess", True):
+        return {"ok": False, "error": str(event.metadata.get("errorMessage", ""))}
+    event = controller.step(action="Pass")
+    _check(event, "Pass")
+    pose: dict[str, Any] = {"ok": True, "error": "",
+                            "objects": [_slim(o) for o in event.metadata["objects"]
+                                        if o.get("visible")]}
+    if frame_path is not None:
+        ok, buf = cv2.imencode(frame_path.suffix, np.ascontiguousarray(event.frame[..., ::-1]))
+        if not ok:
+            raise RuntimeError(f"could not encode the frame of pose {what}")
+        atomic_write_bytes(frame_path, buf.tobytes())
+    return pose
+
+
 def build_scene(controller: Any, scene: str, out_dir: str | Path, grid: float = GRID_SIZE,
                 frames: bool = False, resume: bool = False,
                 vis_params: dict[str, float] | None = None, frame_format: str = "png",
@@ -179,23 +204,8 @@ def build_scene(controller: Any, scene: str, out_dir: str | Path, grid: float = 
         for i, k in todo:
             if prog.load(i, k) is not None:
                 continue
-            pose: dict[str, Any] = {"ok": True, "error": "", "objects": []}
-            event = controller.step(action="Teleport", position=dict(positions[i]),
-                                    rotation={"x": 0.0, "y": float(90 * k), "z": 0.0},
-                                    horizon=0.0, standing=True, forceAction=True)
-            if not event.metadata.get("lastActionSuccess", True):
-                pose = {"ok": False, "error": str(event.metadata.get("errorMessage", ""))}
-            else:
-                event = controller.step(action="Pass")
-                _check(event, "Pass")
-                pose["objects"] = [_slim(o) for o in event.metadata["objects"]
-                                   if o.get("visible")]
-                if frames:  # frame first: the pose file marks the pose as complete
-                    ok, buf = cv2.imencode(f".{frame_format}",
-                                           np.ascontiguousarray(event.frame[..., ::-1]))
-                    if not ok:
-                        raise RuntimeError(f"could not encode the frame of pose {i}/{k}")
-                    atomic_write_bytes(prog.path(i, k, f".{frame_format}"), buf.tobytes())
+            frame_path = prog.path(i, k, f".{frame_format}") if frames else None
+            pose = _record_pose(controller, positions[i], k, frame_path, f"{i}/{k}")
             atomic_write_bytes(prog.path(i, k), json.dumps(pose).encode())
             bar.update(1)
     except BaseException:
