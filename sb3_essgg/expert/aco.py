@@ -24,7 +24,7 @@ from itertools import permutations
 
 import numpy as np
 
-#: Largest number of non-start nodes Held–Karp is used for (2^16·16 DP states, ~0.3 s).
+#: Largest number of non-start nodes Held–Karp is used for (2^16·16 DP states).
 HELD_KARP_MAX = 16
 
 
@@ -83,26 +83,9 @@ def aco_path(dist: np.ndarray, start: int = 0, n_ants: int | None = None,
 
     t_max, t_min = bounds(best_len)
     tau = np.full((n, n), t_max)
-    rows = np.arange(ants)
     since = 0
     for it in range(iters):
-        weight = tau**alpha * eta
-        visited = np.zeros((ants, n), dtype=bool)
-        visited[:, start] = True
-        paths = np.empty((ants, n), dtype=np.int64)
-        paths[:, 0] = start
-        for step in range(1, n):
-            w = np.where(visited, 0.0, weight[paths[:, step - 1]])
-            cum = np.cumsum(w, axis=1)
-            r = rng.random(ants) * cum[:, -1]
-            nxt = np.minimum((cum <= r[:, None]).sum(axis=1), n - 1)
-            # Float edge cases (r == total, or w all 0) could land on a visited node: take
-            # the first unvisited node instead.
-            bad = visited[rows, nxt]
-            if bad.any():
-                nxt[bad] = np.argmax(~visited[bad], axis=1)
-            paths[:, step] = nxt
-            visited[rows, nxt] = True
+        paths = _construct_paths(tau**alpha * eta, start, ants, rng)
         lengths = d[paths[:, :-1], paths[:, 1:]].sum(axis=1)
         i_best = int(np.argmin(lengths))
         since += 1
@@ -111,15 +94,48 @@ def aco_path(dist: np.ndarray, start: int = 0, n_ants: int | None = None,
             t_max, t_min = bounds(best_len)
         # Only one ant deposits: iteration-best, with the best-so-far every 5th iteration.
         dep, dep_len = (best, best_len) if it % 5 == 4 else (paths[i_best], lengths[i_best])
-        tau *= 1.0 - rho
-        a, b = dep[:-1], dep[1:]
-        tau[a, b] += 1.0 / max(dep_len, 1e-9)
-        tau[b, a] = tau[a, b]
-        np.clip(tau, t_min, t_max, out=tau)
+        _update_pheromone(tau, dep, float(dep_len), rho, t_min, t_max)
         if since >= stagnation:  # converged on a (maybe local) optimum: explore again
             tau[:] = t_max
             since = 0
     return np.asarray(best, dtype=np.int64), best_len
+
+
+def _construct_paths(weight: np.ndarray, start: int, ants: int, rng: np.random.Generator
+                     ) -> np.ndarray:
+    """One MMAS construction step for all ants together: (ants, n) int64 open paths from
+    ``start``, each next node drawn with probability ∝ ``weight[current, next]`` (τ^α·η^β,
+    (n, n)) among the unvisited ones (one ``rng.random(ants)`` draw per step)."""
+    n = weight.shape[0]
+    rows = np.arange(ants)
+    visited = np.zeros((ants, n), dtype=bool)
+    visited[:, start] = True
+    paths = np.empty((ants, n), dtype=np.int64)
+    paths[:, 0] = start
+    for step in range(1, n):
+        w = np.where(visited, 0.0, weight[paths[:, step - 1]])
+        cum = np.cumsum(w, axis=1)
+        r = rng.random(ants) * cum[:, -1]
+        nxt = np.minimum((cum <= r[:, None]).sum(axis=1), n - 1)
+        # Float edge cases (r == total, or w all 0) could land on a visited node: take
+        # the first unvisited node instead.
+        bad = visited[rows, nxt]
+        if bad.any():
+            nxt[bad] = np.argmax(~visited[bad], axis=1)
+        paths[:, step] = nxt
+        visited[rows, nxt] = True
+    return paths
+
+
+def _update_pheromone(tau: np.ndarray, path: np.ndarray, length: float, rho: float,
+                      t_min: float, t_max: float) -> None:
+    """In place on ``tau`` (n, n): evaporate by ``rho``, deposit ``1/length`` on both
+    directions of each edge of the depositing ant's ``path`` (n,), clip to [t_min, t_max]."""
+    tau *= 1.0 - rho
+    a, b = path[:-1], path[1:]
+    tau[a, b] += 1.0 / max(length, 1e-9)
+    tau[b, a] = tau[a, b]
+    np.clip(tau, t_min, t_max, out=tau)
 
 
 def _nearest_neighbour(d: np.ndarray, start: int) -> np.ndarray:

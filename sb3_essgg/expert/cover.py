@@ -114,7 +114,3 @@ def greedy_cover(state: GraphState, allowed: np.ndarray | None = None,
     return Cover(np.asarray(picks, dtype=np.int64), np.asarray(gains, dtype=np.float64),
                  bool(np.all(sim.V >= thr)), sim)
 
-
-def cover_scene(scene: Scene, visibility_update: str = "once_per_pose") -> Cover:
-    """Cover of a scene from an empty GSSG (what the report's "cover size" counts)."""
-    return greedy_cover(GraphState(scene, visibility_update=visibility_update))
