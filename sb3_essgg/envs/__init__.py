@@ -1,6 +1,6 @@
 """Gymnasium environments: ``ESSGG-v0`` and its GSSG / observation machinery."""
 
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfig
-from sb3_essgg.envs.observation import GraphLayout, decode_graph
+from sb3_essgg.envs.observation import GraphLayout
 
-__all__ = ["VISIBILITY_MODES", "GraphLayout", "GraphState", "RewardConfig", "decode_graph"]
+__all__ = ["VISIBILITY_MODES", "GraphLayout", "GraphState", "RewardConfig"]

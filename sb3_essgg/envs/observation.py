@@ -30,7 +30,11 @@ from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES, Scene
 
 #: Bound on |x|, |y|, |z| in metres declared in the observation space (AI2-THOR rooms are < 15 m).
 POSITION_LIMIT = 50.0
+#: Columns of ``{g}_node_features``: position (m, world frame) and visibility.
 NODE_FEATURES = ("x", "y", "z", "visibility")
+#: (low, high) declared in the observation space per NODE_FEATURES column.
+_FEATURE_BOUNDS = {"x": (-POSITION_LIMIT, POSITION_LIMIT), "y": (-POSITION_LIMIT, POSITION_LIMIT),
+                   "z": (-POSITION_LIMIT, POSITION_LIMIT), "visibility": (0.0, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -55,8 +59,7 @@ class GraphLayout:
 
     def spaces(self, prefix: str) -> dict[str, spaces.Space]:
         n, e = self.max_nodes, self.max_edges
-        low = np.array([-POSITION_LIMIT] * 3 + [0.0], dtype=np.float32)
-        high = np.array([POSITION_LIMIT] * 3 + [1.0], dtype=np.float32)
+        low, high = np.array([_FEATURE_BOUNDS[f] for f in NODE_FEATURES], dtype=np.float32).T
         return {
             f"{prefix}_node_types": spaces.Box(0, len(OBJECT_TYPES) - 1, (n,), np.int64),
             f"{prefix}_node_features": spaces.Box(
@@ -80,7 +83,7 @@ class GraphLayout:
         """
         k, m = len(nodes), len(edges)
         types = np.zeros(self.max_nodes, dtype=np.int64)
-        feats = np.zeros((self.max_nodes, 4), dtype=np.float32)
+        feats = np.zeros((self.max_nodes, len(NODE_FEATURES)), dtype=np.float32)
         mask = np.zeros(self.max_nodes, dtype=np.int8)
         types[:k] = scene.object_types[nodes]
         feats[:k, :3] = scene.positions[nodes]
@@ -102,15 +105,3 @@ class GraphLayout:
             f"{prefix}_edge_mask": emask,
         }
 
-
-def decode_graph(obs: dict[str, np.ndarray], prefix: str) -> dict[str, np.ndarray]:
-    """Unpadded view of one graph of a single (unbatched) observation: ``types`` (K,),
-    ``features`` (K, 4), ``edge_index`` (2, L), ``edge_types`` (L,)."""
-    k = int(obs[f"{prefix}_node_mask"].sum())
-    m = int(obs[f"{prefix}_edge_mask"].sum())
-    return {
-        "types": obs[f"{prefix}_node_types"][:k],
-        "features": obs[f"{prefix}_node_features"][:k],
-        "edge_index": obs[f"{prefix}_edge_index"][:, :m],
-        "edge_types": obs[f"{prefix}_edge_types"][:m],
-    }
