@@ -27,7 +27,7 @@ from sb3_essgg.imitation.dataset import (
     split_by_trajectory,
 )
 from sb3_essgg.imitation.model import ImitationAgent, save_encoder
-from sb3_essgg.imitation.pretrain import pretrain
+from sb3_essgg.imitation.pretrain import PretrainConfig, pretrain
 
 # Tiny and fast: graph width 16 without HGT layers (training tests run ~80 forward passes; the
 # HGT weights are covered by test_save_encoder_roundtrip), a 1-layer LSTM of 32 (it memorises
@@ -59,8 +59,8 @@ def space(demos):
 def overfit_run(demo_dir, tmp_path_factory):
     """16 epochs, lr 1e-2, batch 2: a tiny model memorises 40 steps."""
     out = tmp_path_factory.mktemp("overfit")
-    metrics = pretrain(demo_dir, out, epochs=16, patience=100, batch_size=2, lr=1e-2,
-                       val_fraction=0.2, **SIZES)
+    metrics = pretrain(PretrainConfig(demo_dir, out, epochs=16, patience=100, batch_size=2,
+                                      lr=1e-2, val_fraction=0.2, **SIZES))
     return out, metrics
 
 
@@ -157,23 +157,25 @@ def test_best_checkpoint_and_resume(overfit_run, demo_dir, tmp_path):
         torch.testing.assert_close(agent_best["agent"][f"extractor.{k}"], v)
     # Interrupted after 3 epochs, resumed to 6: the same as the first 6 uninterrupted epochs.
     kw = dict(patience=100, batch_size=2, lr=1e-2, val_fraction=0.2, **SIZES)
-    pretrain(demo_dir, tmp_path, epochs=3, **kw)
-    resumed = pretrain(demo_dir, tmp_path, epochs=6, resume=True, **kw)
+    pretrain(PretrainConfig(demo_dir, tmp_path, epochs=3, **kw))
+    resumed = pretrain(PretrainConfig(demo_dir, tmp_path, epochs=6, resume=True, **kw))
     assert [r["epoch"] for r in resumed["history"]] == list(range(1, 7))
     for a, b in zip(resumed["history"], hist[:6], strict=True):
         for key in ("train_loss", "val_loss", "train_accuracy", "val_accuracy"):
             assert a[key] == pytest.approx(b[key], rel=1e-4, abs=1e-6), (a["epoch"], key)
     with pytest.raises(ValueError, match="other settings"):
-        pretrain(demo_dir, tmp_path, epochs=6, resume=True, **{**kw, "lr": 1e-3})
+        pretrain(PretrainConfig(demo_dir, tmp_path, epochs=6, resume=True, **{**kw, "lr": 1e-3}))
 
 
 def test_early_stopping(demo_dir, tmp_path):
     # lr 0: nothing changes, so epoch 2 cannot beat epoch 1 and patience 1 stops there.
-    m = pretrain(demo_dir, tmp_path, epochs=50, patience=1, lr=0.0, **SIZES)
+    m = pretrain(PretrainConfig(demo_dir, tmp_path, epochs=50, patience=1, lr=0.0, **SIZES))
     assert m["stopped"] == "early" and len(m["history"]) == 2 and m["best_epoch"] == 1
-    again = pretrain(demo_dir, tmp_path, epochs=50, patience=1, lr=0.0, resume=True, **SIZES)
+    again = pretrain(PretrainConfig(demo_dir, tmp_path, epochs=50, patience=1, lr=0.0,
+                                    resume=True, **SIZES))
     assert len(again["history"]) == 2  # still stopped
-    more = pretrain(demo_dir, tmp_path, epochs=3, patience=5, lr=0.0, resume=True, **SIZES)
+    more = pretrain(PretrainConfig(demo_dir, tmp_path, epochs=3, patience=5, lr=0.0,
+                                   resume=True, **SIZES))
     assert len(more["history"]) == 3 and more["stopped"] == "epochs"  # a larger patience goes on
 
 

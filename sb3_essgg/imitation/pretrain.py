@@ -23,14 +23,17 @@ atomically: temporary file, then ``os.replace``):
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import torch
 import torch.nn.functional as F
+from gymnasium import spaces
 from torch.utils.data import DataLoader, Subset
 from tqdm import tqdm
 
@@ -88,106 +91,204 @@ def run_epoch(agent: ImitationAgent, loader: DataLoader, weights: torch.Tensor,
             "balanced_accuracy": float(np.mean(recalls))}
 
 
-def pretrain(demos: str | os.PathLike = "data/demos", out: str | os.PathLike = "logs/pretrain",
-             vision: str = "none", epochs: int = 100, patience: int = 10, batch_size: int = 8,
-             lr: float = 1e-4, seed: int = 0, resume: bool = False, graph_hidden: int = 256,
-             graph_heads: int = 4, graph_layers: int = 2, lstm_hidden: int = 512,
-             lstm_layers: int = 2, head_hidden: int = 512, val_fraction: float = 0.15,
-             vision_weights: str | None = None, cache_dir: str | None = None,
-             device: str = "cpu", progress: bool = True) -> dict[str, Any]:
-    """Train, checkpoint and early-stop as described in the module docstring; returns the
-    content of ``metrics.json``."""
-    if vision not in VISION_MODES:
-        raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
-    out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    dev = torch.device(device)
-    trajectories = load_demos(demos)
-    if vision == "cached":
-        add_cached_features(trajectories, vision_weights, cache_dir)
-    space = observation_space_for(trajectories, vision)
-    dataset = TrajectoryDataset(trajectories, space)
-    names = [Path(n).name for n in dataset.names]
-    train_idx, val_idx = split_by_trajectory(len(dataset), val_fraction, seed)
-    weights = class_weights(dataset.subset_labels(train_idx)).to(dev)
-    extractor_kwargs: dict[str, Any] = {"vision": vision, "graph_hidden": graph_hidden,
-                                        "graph_heads": graph_heads, "graph_layers": graph_layers}
-    if vision_weights and vision in ("finetune", "frozen"):
-        extractor_kwargs["vision_weights"] = vision_weights
-    config = {"demo_files": names, "vision": vision, "epochs": epochs, "patience": patience,
-              "batch_size": batch_size, "lr": lr, "seed": seed, "val_fraction": val_fraction,
-              "extractor_kwargs": extractor_kwargs, "lstm_hidden": lstm_hidden,
-              "lstm_layers": lstm_layers, "head_hidden": head_hidden, "grad_clip": GRAD_CLIP,
-              "device": device, "progress": progress}
+@dataclass(frozen=True)
+class PretrainConfig:
+    """Everything :func:`pretrain` needs; the CLI builds one from its flags (same names, ``-``
+    for ``_``). Its :meth:`recorded` form is stored in ``metrics.json`` / ``state.pt`` and is
+    what ``--resume`` compares (all but :data:`RESUMABLE_CHANGES` must match).
 
-    torch.manual_seed(seed)
-    agent = ImitationAgent(space, extractor_kwargs, lstm_hidden, lstm_layers, head_hidden).to(dev)
-    optimizer = torch.optim.Adam([p for p in agent.parameters() if p.requires_grad], lr=lr)
-    collate = PadCollate(space)
-    train_labels = dataset.subset_labels(train_idx)
-    val_labels = dataset.subset_labels(val_idx)
-    majority = int(torch.bincount(train_labels, minlength=N_ACTIONS).argmax())
-    metrics: dict[str, Any] = {
+    Attributes:
+        demos: folder of expert demos (:func:`~sb3_essgg.expert.generate.load_demos`).
+        out: output folder (created).
+        vision: extractor vision mode, one of ``VISION_MODES``.
+        epochs: maximum number of epochs.
+        patience: stop after this many epochs without a better validation accuracy.
+        batch_size: trajectories per batch.
+        lr: Adam learning rate.
+        seed: seed of the split, the initial weights and the per-epoch shuffles.
+        resume: continue from ``out/state.pt`` when present.
+        graph_hidden, graph_heads, graph_layers: HGT width (match the RL policy's), heads, layers.
+        lstm_hidden, lstm_layers, head_hidden: sizes of the imitation LSTM and MLP head.
+        val_fraction: share of the trajectories held out for validation, in (0, 1).
+        vision_weights: ResNet18 ImageNet state-dict file (vision "frozen"/"finetune"/"cached").
+        cache_dir: vision feature cache (vision "cached").
+        device: torch device.
+        progress: show tqdm bars.
+    """
+
+    demos: str | os.PathLike = "data/demos"
+    out: str | os.PathLike = "logs/pretrain"
+    vision: str = "none"
+    epochs: int = 100
+    patience: int = 10
+    batch_size: int = 8
+    lr: float = 1e-4
+    seed: int = 0
+    resume: bool = False
+    graph_hidden: int = 256
+    graph_heads: int = 4
+    graph_layers: int = 2
+    lstm_hidden: int = 512
+    lstm_layers: int = 2
+    head_hidden: int = 512
+    val_fraction: float = 0.15
+    vision_weights: str | None = None
+    cache_dir: str | None = None
+    device: str = "cpu"
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        if self.vision not in VISION_MODES:
+            raise ValueError(f"vision={self.vision!r}: expected one of {VISION_MODES}")
+
+    @property
+    def extractor_kwargs(self) -> dict[str, Any]:
+        """``ESSGGExtractor`` keyword arguments of the agent (and of ``encoder.pt``)."""
+        kwargs: dict[str, Any] = {"vision": self.vision, "graph_hidden": self.graph_hidden,
+                                  "graph_heads": self.graph_heads,
+                                  "graph_layers": self.graph_layers}
+        if self.vision_weights and self.vision in ("finetune", "frozen"):
+            kwargs["vision_weights"] = self.vision_weights
+        return kwargs
+
+    def recorded(self, demo_files: list[str]) -> dict[str, Any]:
+        """The ``config`` entry of ``metrics.json`` (demo file names instead of the folder)."""
+        return {"demo_files": demo_files, "vision": self.vision, "epochs": self.epochs,
+                "patience": self.patience, "batch_size": self.batch_size, "lr": self.lr,
+                "seed": self.seed, "val_fraction": self.val_fraction,
+                "extractor_kwargs": self.extractor_kwargs, "lstm_hidden": self.lstm_hidden,
+                "lstm_layers": self.lstm_layers, "head_hidden": self.head_hidden,
+                "grad_clip": GRAD_CLIP, "device": self.device, "progress": self.progress}
+
+
+class _Data(NamedTuple):
+    """The demos as a dataset, split by trajectory."""
+
+    dataset: TrajectoryDataset
+    space: spaces.Dict
+    names: list[str]  # demo file names, dataset order
+    train_idx: list[int]
+    val_idx: list[int]
+    train_labels: torch.Tensor  # (steps,) long, expert actions of the training split
+    val_labels: torch.Tensor
+
+
+def _load_data(cfg: PretrainConfig) -> _Data:
+    trajectories = load_demos(cfg.demos)
+    if cfg.vision == "cached":
+        add_cached_features(trajectories, cfg.vision_weights, cfg.cache_dir)
+    space = observation_space_for(trajectories, cfg.vision)
+    dataset = TrajectoryDataset(trajectories, space)
+    train_idx, val_idx = split_by_trajectory(len(dataset), cfg.val_fraction, cfg.seed)
+    return _Data(dataset, space, [Path(n).name for n in dataset.names], train_idx, val_idx,
+                 dataset.subset_labels(train_idx), dataset.subset_labels(val_idx))
+
+
+def _initial_metrics(config: dict[str, Any], data: _Data, weights: torch.Tensor, out: Path
+                     ) -> dict[str, Any]:
+    """``metrics.json`` before the first epoch: config, split, label statistics, baseline."""
+    majority = int(torch.bincount(data.train_labels, minlength=N_ACTIONS).argmax())
+    return {
         "config": config,
-        "split": {"train": [names[i] for i in train_idx], "val": [names[i] for i in val_idx]},
-        "train_steps": int(train_labels.numel()), "val_steps": int(val_labels.numel()),
-        "train_label_counts": label_counts(train_labels),
+        "split": {"train": [data.names[i] for i in data.train_idx],
+                  "val": [data.names[i] for i in data.val_idx]},
+        "train_steps": int(data.train_labels.numel()), "val_steps": int(data.val_labels.numel()),
+        "train_label_counts": label_counts(data.train_labels),
         "class_weights": [round(float(w), 6) for w in weights.cpu()],
         "majority_class": majority,
-        "majority_val_accuracy": float((val_labels == majority).float().mean()),
+        "majority_val_accuracy": float((data.val_labels == majority).float().mean()),
         "history": [], "best_epoch": None, "best_val_accuracy": None, "best_val_loss": None,
         "stopped": None, "encoder": str(out / "encoder.pt"),
     }
+
+
+def _resume(state_path: Path, cfg: PretrainConfig, metrics: dict[str, Any],
+            agent: ImitationAgent, optimizer: torch.optim.Optimizer, dev: torch.device
+            ) -> tuple[int, int]:
+    """Load ``state.pt`` into ``agent``, ``optimizer`` and ``metrics`` (in place) after checking
+    that it was written with the same settings; returns ``(first epoch to run, bad epochs)``."""
+    state = torch.load(state_path, map_location=dev, weights_only=True)
+    config = metrics["config"]
+    old = {k: v for k, v in state["metrics"]["config"].items() if k not in RESUMABLE_CHANGES}
+    new = {k: v for k, v in config.items() if k not in RESUMABLE_CHANGES}
+    if old != new:
+        diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
+        raise ValueError(f"--resume: {state_path} was written with other settings ({diff});"
+                         " use another --out or drop --resume")
+    agent.load_state_dict(state["agent"])
+    optimizer.load_state_dict(state["optimizer"])
+    metrics.update({k: state["metrics"][k] for k in (
+        "history", "best_epoch", "best_val_accuracy", "best_val_loss", "stopped")})
+    start, bad_epochs = int(state["epoch"]) + 1, int(state["bad_epochs"])
+    if metrics["stopped"] == "early" and bad_epochs >= cfg.patience:
+        start = cfg.epochs + 1  # stopped early, and still would with this --patience
+    return start, bad_epochs
+
+
+def _is_better(metrics: dict[str, Any], val: dict[str, float]) -> bool:
+    """Higher validation top-1 accuracy than the best so far; ties: lower loss."""
+    best_acc, best_loss = metrics["best_val_accuracy"], metrics["best_val_loss"]
+    return best_acc is None or val["accuracy"] > best_acc or (
+        val["accuracy"] == best_acc and val["loss"] < best_loss)
+
+
+def _save_best(cfg: PretrainConfig, agent: ImitationAgent, space: spaces.Dict, epoch: int,
+               row: dict[str, Any], config: dict[str, Any]) -> None:
+    """``best.pt`` (the whole agent) and ``encoder.pt`` (its extractor) of this epoch."""
+    out = Path(cfg.out)
+    atomic_torch_save({"agent": agent.state_dict(), "epoch": epoch, "metrics": row,
+                       "config": config}, out / "best.pt")
+    save_encoder(out / "encoder.pt", agent.extractor, cfg.extractor_kwargs, space,
+                 extra={"epoch": epoch, "val_accuracy": row["val_accuracy"],
+                        "demos": str(cfg.demos)})
+
+
+def pretrain(cfg: PretrainConfig) -> dict[str, Any]:
+    """Train, checkpoint and early-stop as described in the module docstring; returns the
+    content of ``metrics.json``."""
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    dev = torch.device(cfg.device)
+    data = _load_data(cfg)
+    weights = class_weights(data.train_labels).to(dev)
+    torch.manual_seed(cfg.seed)
+    agent = ImitationAgent(data.space, cfg.extractor_kwargs, cfg.lstm_hidden, cfg.lstm_layers,
+                           cfg.head_hidden).to(dev)
+    optimizer = torch.optim.Adam([p for p in agent.parameters() if p.requires_grad], lr=cfg.lr)
+    metrics = _initial_metrics(cfg.recorded(data.names), data, weights, out)
+    config = metrics["config"]
     start, bad_epochs = 1, 0
     state_path = out / "state.pt"
-    if resume and state_path.is_file():
-        state = torch.load(state_path, map_location=dev, weights_only=True)
-        old = {k: v for k, v in state["metrics"]["config"].items() if k not in RESUMABLE_CHANGES}
-        new = {k: v for k, v in config.items() if k not in RESUMABLE_CHANGES}
-        if old != new:
-            diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
-            raise ValueError(f"--resume: {state_path} was written with other settings ({diff});"
-                             " use another --out or drop --resume")
-        agent.load_state_dict(state["agent"])
-        optimizer.load_state_dict(state["optimizer"])
-        metrics.update({k: state["metrics"][k] for k in (
-            "history", "best_epoch", "best_val_accuracy", "best_val_loss", "stopped")})
-        start, bad_epochs = int(state["epoch"]) + 1, int(state["bad_epochs"])
-        if metrics["stopped"] == "early" and bad_epochs >= patience:
-            start = epochs + 1  # stopped early, and still would with this --patience
-        metrics["config"] = config
-    val_loader = DataLoader(Subset(dataset, val_idx), batch_size=batch_size, shuffle=False,
-                            collate_fn=collate)
-    bar = tqdm(range(start, epochs + 1), desc="pretrain", unit="epoch", disable=not progress,
-               initial=start - 1, total=epochs)
+    if cfg.resume and state_path.is_file():
+        start, bad_epochs = _resume(state_path, cfg, metrics, agent, optimizer, dev)
+    collate = PadCollate(data.space)
+    val_loader = DataLoader(Subset(data.dataset, data.val_idx), batch_size=cfg.batch_size,
+                            shuffle=False, collate_fn=collate)
+    bar = tqdm(range(start, cfg.epochs + 1), desc="pretrain", unit="epoch",
+               disable=not cfg.progress, initial=start - 1, total=cfg.epochs)
     for epoch in bar:
         t0 = time.perf_counter()
         # A per-epoch generator: the shuffle of epoch k is the same whether or not resumed.
-        gen = torch.Generator().manual_seed(seed * 100_003 + epoch)
-        train_loader = DataLoader(Subset(dataset, train_idx), batch_size=batch_size,
-                                  shuffle=True, generator=gen, collate_fn=collate)
-        tr = run_epoch(agent, train_loader, weights, dev, optimizer, progress, "train")
-        va = run_epoch(agent, val_loader, weights, dev, None, progress, "val")
+        gen = torch.Generator().manual_seed(cfg.seed * 100_003 + epoch)
+        train_loader = DataLoader(Subset(data.dataset, data.train_idx),
+                                  batch_size=cfg.batch_size, shuffle=True, generator=gen,
+                                  collate_fn=collate)
+        tr = run_epoch(agent, train_loader, weights, dev, optimizer, cfg.progress, "train")
+        va = run_epoch(agent, val_loader, weights, dev, None, cfg.progress, "val")
         row = {"epoch": epoch, "train_loss": tr["loss"], "train_accuracy": tr["accuracy"],
                "val_loss": va["loss"], "val_accuracy": va["accuracy"],
                "val_balanced_accuracy": va["balanced_accuracy"],
                "seconds": round(time.perf_counter() - t0, 3)}
         metrics["history"].append(row)
-        best_acc, best_loss = metrics["best_val_accuracy"], metrics["best_val_loss"]
-        if best_acc is None or va["accuracy"] > best_acc or (
-                va["accuracy"] == best_acc and va["loss"] < best_loss):
+        if _is_better(metrics, va):
             metrics.update(best_epoch=epoch, best_val_accuracy=va["accuracy"],
                            best_val_loss=va["loss"])
             bad_epochs = 0
-            atomic_torch_save({"agent": agent.state_dict(), "epoch": epoch, "metrics": row,
-                               "config": config}, out / "best.pt")
-            save_encoder(out / "encoder.pt", agent.extractor, extractor_kwargs, space,
-                         extra={"epoch": epoch, "val_accuracy": va["accuracy"],
-                                "demos": str(demos)})
+            _save_best(cfg, agent, data.space, epoch, row, config)
         else:
             bad_epochs += 1
-        metrics["stopped"] = ("early" if bad_epochs >= patience
-                              else "epochs" if epoch == epochs else None)
+        metrics["stopped"] = ("early" if bad_epochs >= cfg.patience
+                              else "epochs" if epoch == cfg.epochs else None)
         # Best files first, then the state: a crash in between only repeats this epoch.
         atomic_torch_save({"agent": agent.state_dict(), "optimizer": optimizer.state_dict(),
                            "epoch": epoch, "bad_epochs": bad_epochs, "metrics": metrics},
@@ -202,7 +303,9 @@ def pretrain(demos: str | os.PathLike = "data/demos", out: str | os.PathLike = "
     return metrics
 
 
-def main(argv: list[str] | None = None) -> dict[str, Any]:
+def config_from_argv(argv: list[str] | None = None) -> PretrainConfig:
+    """Parse the CLI flags (see the module docstring) into a :class:`PretrainConfig`; applies
+    ``--threads`` (``torch.set_num_threads``) as a side effect."""
     p = argparse.ArgumentParser(description="Imitation pretraining of the ESSGG encoder.")
     p.add_argument("--demos", type=Path, default=Path("data/demos"))
     p.add_argument("--out", type=Path, default=Path("logs/pretrain"))
@@ -234,11 +337,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         p.error("--epochs, --patience and --batch-size must be ≥ 1")
     if not 0 < a.val_fraction < 1:
         p.error("--val-fraction must be in (0, 1)")
-    m = pretrain(a.demos, a.out, a.vision, a.epochs, a.patience, a.batch_size, a.lr, a.seed,
-                 a.resume, a.graph_hidden, a.graph_heads, a.graph_layers, a.lstm_hidden,
-                 a.lstm_layers, a.head_hidden, a.val_fraction, a.vision_weights, a.cache_dir,
-                 a.device, not a.no_progress)
-    print(f"{a.out}: best val top-1 accuracy {m['best_val_accuracy']:.3f} at epoch "
+    fields = {f.name for f in dataclasses.fields(PretrainConfig)} - {"progress"}
+    return PretrainConfig(**{k: v for k, v in vars(a).items() if k in fields},
+                          progress=not a.no_progress)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    cfg = config_from_argv(argv)
+    m = pretrain(cfg)
+    print(f"{cfg.out}: best val top-1 accuracy {m['best_val_accuracy']:.3f} at epoch "
           f"{m['best_epoch']} of {len(m['history'])} ({m['stopped']}; majority-class baseline "
           f"{m['majority_val_accuracy']:.3f}; {m['val_steps']} val steps in "
           f"{len(m['split']['val'])} trajectories) → {m['encoder']}")
