@@ -180,8 +180,8 @@ class PadCollate:
 def split_by_trajectory(n: int, val_fraction: float = 0.15, seed: int = 0
                         ) -> tuple[list[int], list[int]]:
     """Shuffle ``n`` trajectory indices with ``seed``; the last ``round(val_fraction · n)``
-    (at least 1 when ``n ≥ 2`` and ``val_fraction > 0``) validate. Windows never straddle:
-    a trajectory is wholly in one split. Returns sorted (train, val)."""
+    (at least 1 when ``n ≥ 2`` and ``val_fraction > 0``) validate, so a trajectory is wholly
+    in one split. Returns sorted (train, val)."""
     if n < 2:
         raise ValueError(f"need at least 2 trajectories to split, got {n}")
     n_val = round(val_fraction * n)
