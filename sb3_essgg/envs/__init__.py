@@ -3,7 +3,7 @@ machinery."""
 
 from sb3_essgg.envs.essgg_env import ESSGGEnv
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfig
-from sb3_essgg.envs.observation import GraphLayout, LSSGCache, decode_graph
+from sb3_essgg.envs.observation import GraphLayout, LSSGCache
 
 __all__ = ["VISIBILITY_MODES", "ESSGGEnv", "GraphLayout", "GraphState", "LSSGCache",
-           "RewardConfig", "decode_graph"]
+           "RewardConfig"]
