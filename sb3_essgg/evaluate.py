@@ -132,6 +132,9 @@ def _parser() -> argparse.ArgumentParser:
                         help="also run the uniform random walk on the same episodes' settings")
     parser.add_argument("--stop-prob", type=float, default=1 / 15)
     parser.add_argument("--spin-steps", type=int, default=8)
+    parser.add_argument("--budget", type=int,
+                        help="frontier agent: episode length in steps, the last one Stop "
+                             "(default: only its own stop rule and --max-steps)")
     parser.add_argument("--scenes", nargs="+", default=["test"],
                         help="split name(s) (train/test/all), scene names or .scene.npz paths")
     parser.add_argument("--episodes", type=int, default=100)
@@ -168,8 +171,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             check_compatible(model, env, config, args.allow_visibility_change)
             agents.append((args.algo, model, env))
         else:
-            extra = {"spin_steps": args.spin_steps} if args.agent == "spin" else {}
-            agent = make_agent(args.agent, seed=args.seed, stop_prob=args.stop_prob, **extra)
+            if args.agent == "frontier":
+                extra: dict[str, Any] = {"budget": args.budget}
+            else:
+                extra = {"stop_prob": args.stop_prob}
+                if args.agent == "spin":
+                    extra["spin_steps"] = args.spin_steps
+            agent = make_agent(args.agent, seed=args.seed, **extra)
             agents.append((args.agent, agent,
                            gym.make("ESSGG-v0", **{**config["env_kwargs"], **overrides})))
         if args.compare_random and (args.algo or args.agent != "random"):
