@@ -31,7 +31,7 @@ import numpy as np
 from tqdm import tqdm
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
-from sb3_essgg.agents import AGENTS, make_agent
+from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_mean_length
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.metrics import aggregate, recall_curve
 
@@ -103,6 +103,26 @@ def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mo
     return {"agent": label, "summary": summary, "recall_curve": curve.tolist()}
 
 
+def _compare_random(args: argparse.Namespace, mode: str, overrides: dict[str, Any],
+                    results: dict[str, Any]) -> None:
+    """Run the random walk whose expected length equals the evaluated agent's measured mean
+    length (its Stop probability from :func:`stop_prob_for_mean_length`), on the same
+    settings and seed; adds it to ``results`` as ``"random_equal_length"``."""
+    first = next(iter(results.values()))
+    length = first["summary"]["overall"]["mean_steps"]
+    p = stop_prob_for_mean_length(length, args.max_steps)
+    print(f"\nrandom walk of equal mean length: stop_prob={p:.4f}, expected length "
+          f"{expected_length(p, args.max_steps):.2f} steps (cap {args.max_steps}) = the "
+          f"{first['agent']}'s measured mean {length:.2f}")
+    label = "random_equal_length"
+    env = gym.make("ESSGG-v0", **{"observe_rgb": False, **overrides})
+    plot_dir = args.out / f"{label}_{mode}" if args.out else None
+    results[label] = _evaluate(env, make_agent("random", seed=args.seed, stop_prob=p), args,
+                               label, mode, plot_dir)
+    results[label]["stop_prob"] = p
+    env.close()
+
+
 def _write_outputs(out: Path, results: dict[str, Any]) -> None:
     out.mkdir(parents=True, exist_ok=True)
     _atomic_write(out / "metrics.json", lambda fh: json.dump(results, fh, indent=2))
@@ -129,7 +149,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--allow-visibility-change", action="store_true",
                         help="evaluate a checkpoint under another visibility_update mode")
     parser.add_argument("--compare-random", action="store_true",
-                        help="also run the uniform random walk on the same episodes' settings")
+                        help="also run the random walk of the agent's own measured mean "
+                             "length on the same settings")
     parser.add_argument("--stop-prob", type=float, default=1 / 15)
     parser.add_argument("--spin-steps", type=int, default=8)
     parser.add_argument("--budget", type=int,
@@ -180,15 +201,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             agent = make_agent(args.agent, seed=args.seed, **extra)
             agents.append((args.agent, agent,
                            gym.make("ESSGG-v0", **{**config["env_kwargs"], **overrides})))
-        if args.compare_random and (args.algo or args.agent != "random"):
-            agents.append(("random", make_agent("random", seed=args.seed),
-                           gym.make("ESSGG-v0", **{"observe_rgb": False, **overrides})))
         results[mode] = {}
         for label, agent, env in agents:
             plot_dir = args.out / f"{label}_{mode}" if args.out else None
             results[mode][label] = _evaluate(env, agent, args, label, mode, plot_dir)
             env.close()
-        if len(agents) > 1:
+        if args.compare_random and (args.algo or args.agent != "random"):
+            _compare_random(args, mode, overrides, results[mode])
+        if len(results[mode]) > 1:
             print(f"\n{'overall (' + mode + ')':<32} {'NodeRecall':>11} {'MeanSteps':>10} "
                   f"{'SfS1':>7}")
             for label, r in results[mode].items():
