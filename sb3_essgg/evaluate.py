@@ -107,14 +107,14 @@ def _compare_random(args: argparse.Namespace, mode: str, overrides: dict[str, An
                     results: dict[str, Any]) -> None:
     """Run the random walk whose expected length equals the evaluated agent's measured mean
     length (its Stop probability from :func:`stop_prob_for_mean_length`), on the same
-    settings and seed; adds it to ``results`` as ``"random_equal_length"``."""
+    settings and seed; adds it to ``results`` as ``"random"`` with its ``"stop_prob"``."""
     first = next(iter(results.values()))
     length = first["summary"]["overall"]["mean_steps"]
     p = stop_prob_for_mean_length(length, args.max_steps)
     print(f"\nrandom walk of equal mean length: stop_prob={p:.4f}, expected length "
           f"{expected_length(p, args.max_steps):.2f} steps (cap {args.max_steps}) = the "
           f"{first['agent']}'s measured mean {length:.2f}")
-    label = "random_equal_length"
+    label = "random"
     env = gym.make("ESSGG-v0", **{"observe_rgb": False, **overrides})
     plot_dir = args.out / f"{label}_{mode}" if args.out else None
     results[label] = _evaluate(env, make_agent("random", seed=args.seed, stop_prob=p), args,
