@@ -127,7 +127,7 @@ class FrontierExplorerAgent:
         explore_weight: weight of the unexplored-area value against under-seen objects.
         partial_weight: value of a view that raises an under-seen object without reaching 0.8.
         p_visible: assumed chance that a known object in the field of view is visible.
-        min_value: Stop when no reachable pose is worth more than this.
+        min_value: Stop when no reachable pose is worth more than this (expected objects).
         sigma_prior: eq. 13 steepness (1/m) assumed until two sightings of one object give it.
         agent_height, camera_height: AI2-THOR's agent position (for v's distance) and eye (m).
     """
@@ -136,7 +136,7 @@ class FrontierExplorerAgent:
 
     def __init__(self, budget: int | None = None, seed: int | None = None, radius: float = 5.0,
                  explore_weight: float = 1.0, partial_weight: float = 0.3,
-                 p_visible: float = 0.85, min_value: float = 1e-3, sigma_prior: float = 1.25,
+                 p_visible: float = 0.85, min_value: float = 0.05, sigma_prior: float = 1.25,
                  agent_height: float = 0.9, camera_height: float = 1.5) -> None:
         if budget is not None and int(budget) < 1:
             raise ValueError(f"budget={budget!r}: expected a positive number of steps or None")
