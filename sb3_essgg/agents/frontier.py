@@ -31,8 +31,9 @@ Memory per episode:
 Plan (every step, re-planned from scratch): breadth-first search over poses (cell, heading)
 with the env's step model — one step = an optional move (Ahead/Back/Left/Right, 0.25 m relative
 to the heading) then an optional ±90° rotation, (Pass, Pass) excluded. A move into a visited
-cell goes there; into a blocked cell keeps the cell; into an unknown cell reaches a
-*frontier* pose, which is a search leaf (nothing is known beyond it). Each reached pose q with
+cell goes there; a move into a blocked cell is never planned (it would only waste the step, or
+re-look in place); a move into an unknown cell reaches a *frontier* pose, which is a search
+leaf (nothing is known beyond it). Each reached pose q with
 path length ``cost(q)`` (steps) gets the value of the view it would observe:
 
 * ``explore(q) = ρ · Σ_cells max(0, w(d) − cov)`` over its wedge, ρ = (GSSG nodes + 1) /
@@ -46,7 +47,8 @@ path length ``cost(q)`` (steps) gets the value of the view it would observe:
   cells ((successes + 1) / (tries + 2)).
 
 The agent takes the first step of the path to the pose with the largest
-``(explore_weight · explore + objects) / cost``; ties go to a seeded random order.
+``(explore_weight · explore + objects) / cost``; ties go to a random order drawn from
+(seed, step, pose), or to breadth-first order without a seed.
 
 Stop rule, precisely: the action is Stop (0, 0) (a) at the step whose number (1-based) equals
 ``budget`` — so an episode lasts at most ``budget`` steps, the last one being Stop, which, like
@@ -122,7 +124,7 @@ class FrontierExplorerAgent:
 
     Args:
         budget: episode length in steps (the last one Stop); None = no budget.
-        seed: seeds the tie-breaking order.
+        seed: seeds the tie-breaking order (None: breadth-first order).
         radius: view range (m) counted for coverage.
         explore_weight: weight of the unexplored-area value against under-seen objects.
         partial_weight: value of a view that raises an under-seen object without reaching 0.8.
@@ -147,7 +149,7 @@ class FrontierExplorerAgent:
         self.partial_weight, self.p_visible = float(partial_weight), float(p_visible)
         self.min_value, self.sigma_prior = float(min_value), float(sigma_prior)
         self.agent_height, self.camera_height = float(agent_height), float(camera_height)
-        self.rng = np.random.default_rng(seed)
+        self.seed = None if seed is None else int(seed)
         self._memories: list[_Memory | None] = []
         # View wedge per heading: cell offsets (dx, dz) within radius and ±45°, their distance.
         r = int(np.ceil(self.radius / GRID))
@@ -284,7 +286,8 @@ class FrontierExplorerAgent:
 
     # -- planning ---------------------------------------------------------------------------------
     def _search(self, mem: _Memory, cell: tuple[int, int], heading: int) -> dict:
-        """BFS over poses: ``{pose: (cost, first_action, is_frontier)}`` (the start excluded)."""
+        """BFS over poses: ``{pose: (cost, first_action, is_frontier)}``; the current pose is
+        left out (staying needs a move known to fail, which is never planned)."""
         start = (cell, heading)
         best: dict = {}
         queue = deque([(start, 0, None)])
@@ -296,14 +299,11 @@ class FrontierExplorerAgent:
                 if m:
                     dx, dz = AHEAD[(h + MOVE_OFFSET[m]) % 4]
                     t = (c[0] + dx, c[1] + dz)
-                    if t in mem.visited:
-                        nc = t
-                    elif t not in mem.blocked:
-                        nc, frontier = t, True
+                    if t in mem.blocked:
+                        continue  # never plan a move known to fail
+                    nc, frontier = t, t not in mem.visited
                 q = (nc, (h + ROTATE_DELTA[r]) % 4)
                 a = first if first is not None else (m, r)
-                if q == start and q not in best:
-                    best[q] = (cost + 1, a, False)  # re-look at the current pose
                 if q in seen:
                     continue
                 seen.add(q)
@@ -327,9 +327,20 @@ class FrontierExplorerAgent:
         if value.max() <= self.min_value:
             return np.array([0, 0], dtype=np.int64)
         score = value / cost
-        order = self.rng.permutation(len(poses))
-        best = order[np.argmax(score[order])]
+        order = self._tie_order(mem, cell, heading, len(poses))
+        best = int(order[np.argmax(score[order])])
         return np.array(reached[poses[best]][1], dtype=np.int64)
+
+    def _tie_order(self, mem: _Memory, cell: tuple[int, int], heading: int, n: int
+                   ) -> np.ndarray:
+        """Order in which equal scores are broken: BFS order without a seed, else a
+        permutation drawn from (seed, step, pose) — a function of the episode alone, so an
+        env's actions do not depend on the other envs of a batch."""
+        if self.seed is None:
+            return np.arange(n)
+        key = [self.seed, mem.steps, cell[0] - mem.origin[0] + _MAP,
+               cell[1] - mem.origin[1] + _MAP, heading]
+        return np.random.default_rng(key).permutation(n)
 
     def _explore_value(self, mem: _Memory, cx: np.ndarray, cz: np.ndarray, hd: np.ndarray
                        ) -> np.ndarray:
