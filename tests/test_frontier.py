@@ -103,7 +103,7 @@ def test_beats_the_random_walk_of_equal_length_on_training_kitchens():
     walk = RandomWalkAgent(stop_prob=stop_prob_for_mean_length(steps, 40), seed=0)
     rand = run_episodes(env, walk, 40, seed=11)
     f, r = (np.mean([e["node_recall"] for e in x]) for x in (front, rand))
-    # Measured with these seeds: 0.87 vs 0.57 (300 episodes, budget 25: 0.91 vs 0.66).
+    # Measured: 0.895 vs 0.615 here; the difference is 0.25–0.28 with env seeds 12, 13, 14.
     assert f > r + 0.2, (f, r)
 
 
