@@ -66,3 +66,13 @@ def pretrain() -> None:
 def compare_warm_start() -> None:
     """``essgg-compare-warm-start``: ``python -m sb3_essgg.imitation.compare``."""
     _main("sb3_essgg.imitation.compare")
+
+
+def ablation() -> None:
+    """``essgg-ablation``: ``python -m sb3_essgg.experiments.ablation``."""
+    _main("sb3_essgg.experiments.ablation")
+
+
+def report() -> None:
+    """``essgg-report``: ``python -m sb3_essgg.experiments.report``."""
+    _main("sb3_essgg.experiments.report")

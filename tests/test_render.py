@@ -8,10 +8,10 @@ import pytest
 from sb3_essgg.scenes.drawing.render import (
     FACE_SHADE,
     CameraConfig,
-    RenderCache,
     render_view,
     type_colour,
 )
+from sb3_essgg.scenes.drawing.render_cache import RenderCache
 
 CAM = CameraConfig()
 EYE = CAM.camera_height

@@ -6,7 +6,6 @@ import math
 import numbers
 import os
 from collections.abc import Sequence
-from functools import lru_cache
 from typing import Any
 
 import gymnasium as gym
@@ -24,17 +23,11 @@ from sb3_essgg.envs.motion import (
 )
 from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout, LSSGCache
 from sb3_essgg.scenes.catalog import resolve_scenes
-from sb3_essgg.scenes.drawing.render import CameraConfig, RenderCache, render_view
+from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
+from sb3_essgg.scenes.drawing.render_cache import RenderCache, shared_render_cache
 from sb3_essgg.scenes.scene import N_HEADINGS, Scene
 
 __all__ = ["N_ACTIONS", "START_ACTION", "ESSGGEnv", "encode_action", "shared_render_cache"]
-
-
-@lru_cache(maxsize=1)
-def shared_render_cache() -> RenderCache:
-    """The process-wide render cache every env uses unless given its own (renders depend only
-    on the pose): an LRU of ``ESSGG_RENDER_CACHE_MB`` MB (default 1536), created on first use."""
-    return RenderCache(max_bytes=int(os.environ.get("ESSGG_RENDER_CACHE_MB", "1536")) << 20)
 
 
 class ESSGGEnv(gym.Env):

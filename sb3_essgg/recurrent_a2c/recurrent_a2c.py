@@ -27,12 +27,12 @@ from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedul
 from stable_baselines3.common.utils import explained_variance, obs_as_tensor
 from stable_baselines3.common.vec_env import VecEnv
 
+import sb3_essgg.recurrent_a2c.policies as policies  # noqa: E402  (module, not the package)
 from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm, policy_aliases_of
 from sb3_essgg.common.sequence.buffers import SequenceRolloutBuffer
 from sb3_essgg.common.sequence.type_aliases import SequenceSamples
 from sb3_essgg.policies import SequenceActorCriticPolicy
 from sb3_essgg.policies.cores import select_state
-from sb3_essgg.recurrent_a2c import policies
 
 SelfRecurrentA2C = TypeVar("SelfRecurrentA2C", bound="RecurrentA2C")
 

@@ -23,11 +23,11 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.vec_env import VecEnv
 
+import sb3_essgg.reinforce.policies as policies  # noqa: E402  (module, not the package)
 from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm, policy_aliases_of
 from sb3_essgg.common.sequence.buffers import EpisodeBuffer
 from sb3_essgg.common.sequence.type_aliases import EpisodeBatch
 from sb3_essgg.policies import SequenceActorPolicy
-from sb3_essgg.reinforce import policies
 
 SelfREINFORCE = TypeVar("SelfREINFORCE", bound="REINFORCE")
 

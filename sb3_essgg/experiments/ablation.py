@@ -1,0 +1,222 @@
+"""Thesis chapter 7 in one command: the agents × seeds ablation with its baselines and report.
+
+Usage::
+
+    python -m sb3_essgg.experiments.ablation --preset fast --out results/ablation-fast
+    python -m sb3_essgg.experiments.ablation --preset thesis --out OUT --workers 2
+    python -m sb3_essgg.experiments.ablation --preset thesis --out OUT --backend ray --address auto
+    python -m sb3_essgg.experiments.ablation --preset thesis --out OUT --shard 3/10   # job array
+
+A preset (``sb3_essgg/experiments/presets/<name>.yml``, or a path to such a file) names the
+agents, seeds, training steps, visibility rules, vision mode, model/env overrides and the
+evaluation. The options ``--agents``, ``--seeds``, ``--timesteps``, ``--visibility-update`` and
+``--imitation-warm-start ENCODER.pt`` (thesis 6.4.2) replace the preset's values.
+
+The run list is every agent × seed × visibility rule (training runs, :mod:`.runs`) plus one
+set of shared baselines per seed × visibility rule. Rerunning the same command skips finished
+runs and resumes interrupted ones from their last checkpoint; a run that crashes is reported
+and the others go on (the exit status is 1 if any failed). Runs execute in ``--workers`` local
+processes (one torch thread each), as Ray tasks on an existing cluster (``--backend ray``), or
+only the ``--shard i/n`` part of the list; results land in the same folder whichever way.
+At the end (unless ``--no-report``) :mod:`.report` writes ``OUT/report/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import traceback
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from importlib import resources
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+import yaml
+from tqdm import tqdm
+
+from sb3_essgg.envs.graph_state import VISIBILITY_MODES
+from sb3_essgg.experiments.agents import agent_spec
+from sb3_essgg.experiments.runs import BaselineSpec, EvalConfig, RunSpec
+from sb3_essgg.io import atomic_write_json
+
+PRESET_KEYS = {"description", "agents", "seeds", "timesteps", "visibility_update", "vision",
+               "save_freq", "overrides", "eval"}
+
+
+def load_preset(name_or_path: str) -> dict[str, Any]:
+    """A preset by name (shipped ``presets/<name>.yml``) or path; errors name the file."""
+    path = Path(name_or_path)
+    if path.suffix not in (".yml", ".yaml"):
+        shipped = resources.files("sb3_essgg.experiments") / "presets" / f"{name_or_path}.yml"
+        if not shipped.is_file():
+            names = sorted(p.name[:-4] for p in (resources.files("sb3_essgg.experiments")
+                                                / "presets").iterdir() if p.name.endswith(".yml"))
+            raise ValueError(f"unknown preset {name_or_path!r}: expected one of {names} or a "
+                             ".yml file")
+        text, where = shipped.read_text(), f"preset {name_or_path!r}"
+    else:
+        if not path.is_file():
+            raise FileNotFoundError(f"preset file {str(path)!r} does not exist")
+        text, where = path.read_text(), f"preset file {str(path)!r}"
+    preset = yaml.safe_load(text)
+    if not isinstance(preset, dict):
+        raise ValueError(f"{where}: expected a mapping of {sorted(PRESET_KEYS)}")
+    unknown = set(preset) - PRESET_KEYS
+    missing = {"agents", "seeds", "timesteps"} - set(preset)
+    if unknown or missing:
+        raise ValueError(f"{where}: unknown keys {sorted(unknown)}, missing {sorted(missing)}")
+    for agent in preset["agents"]:
+        agent_spec(agent)  # names the unknown agent
+    for mode in preset.get("visibility_update", ["every_step"]):
+        if mode not in VISIBILITY_MODES:
+            raise ValueError(f"{where}: visibility_update {mode!r}, expected {VISIBILITY_MODES}")
+    return preset
+
+
+def plan(preset: dict[str, Any], warm_start: str | None = None
+         ) -> tuple[list[RunSpec], list[BaselineSpec]]:
+    """The training runs and shared baselines of a preset, in a fixed order."""
+    ev = preset.get("eval") or {}
+    eval_cfg = EvalConfig(**{**ev, "splits": tuple(ev.get("splits", ("train", "test")))})
+    runs = [RunSpec(agent=a, seed=int(s), visibility_update=v,
+                    timesteps=int(preset["timesteps"]), vision=preset.get("vision", "cached"),
+                    overrides=dict(preset.get("overrides") or {}), warm_start=warm_start,
+                    save_freq=int(preset.get("save_freq", 10_000)), eval=eval_cfg)
+            for v in preset.get("visibility_update", ["every_step"])
+            for a in preset["agents"] for s in preset["seeds"]]
+    baselines = [BaselineSpec(seed=int(s), visibility_update=v, eval=eval_cfg)
+                 for v in preset.get("visibility_update", ["every_step"])
+                 for s in preset["seeds"]]
+    return runs, baselines
+
+
+def shard(items: list[Any], spec: str | None) -> list[Any]:
+    """The ``i/n`` part (0-based i) of ``items``: every n-th item from the i-th."""
+    if spec is None:
+        return items
+    try:
+        i, n = (int(x) for x in spec.split("/"))
+    except ValueError as err:
+        raise ValueError(f"--shard {spec!r}: expected i/n with integers, e.g. 0/4") from err
+    if not (n >= 1 and 0 <= i < n):
+        raise ValueError(f"--shard {spec!r}: expected 0 ≤ i < n")
+    return items[i::n]
+
+
+def _execute(spec: RunSpec | BaselineSpec, out: str, progress_bar: bool = False
+             ) -> dict[str, Any]:
+    """One run in this process (a worker or a Ray task); failures become a status."""
+    import torch
+
+    from sb3_essgg.experiments.runs import execute, execute_baselines
+
+    torch.set_num_threads(1)
+    try:
+        if isinstance(spec, BaselineSpec):
+            return execute_baselines(spec, Path(out))
+        return execute(spec, Path(out), progress_bar)
+    except Exception as exc:  # a crashed run is reported; the others go on
+        return {"run": spec.run_id, "status": "failed",
+                "error": f"{type(exc).__name__}: {exc}", "traceback": traceback.format_exc()}
+
+
+def _init_worker() -> None:
+    os.environ["OMP_NUM_THREADS"] = "1"
+    os.environ["MKL_NUM_THREADS"] = "1"
+
+
+def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
+            backend: str = "local", address: str | None = None) -> list[dict[str, Any]]:
+    """Execute ``specs`` (finished ones are skipped inside each run); a bar over runs."""
+    results: list[dict[str, Any]] = []
+    bar = tqdm(total=len(specs), desc="runs", unit="run")
+    if backend == "ray":
+        import ray
+
+        ray.init(address=address, ignore_reinit_error=True)
+        task = ray.remote(num_cpus=1)(_execute)
+        pending = {task.remote(s, str(out)): s for s in specs}
+        while pending:
+            done, _ = ray.wait(list(pending), num_returns=1)
+            results.append(ray.get(done[0]))
+            pending.pop(done[0])
+            bar.update()
+    elif workers <= 1:
+        for s in specs:
+            results.append(_execute(s, str(out), progress_bar=True))
+            bar.update()
+    else:
+        with ProcessPoolExecutor(workers, mp_context=get_context("spawn"),
+                                 initializer=_init_worker) as pool:
+            futures = [pool.submit(_execute, s, str(out)) for s in specs]
+            for fut in as_completed(futures):
+                results.append(fut.result())
+                bar.update()
+    bar.close()
+    return results
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="python -m sb3_essgg.experiments.ablation",
+                                description=__doc__.split("\n\n")[0])
+    p.add_argument("--preset", default="fast", help="thesis | fast | smoke | a .yml file")
+    p.add_argument("--out", type=Path, required=True, help="results folder")
+    p.add_argument("--agents", nargs="+", help="replace the preset's agents")
+    p.add_argument("--seeds", nargs="+", type=int, help="replace the preset's seeds")
+    p.add_argument("--timesteps", type=int, help="training steps per run")
+    p.add_argument("--visibility-update", nargs="+", choices=VISIBILITY_MODES)
+    p.add_argument("--imitation-warm-start", metavar="ENCODER_PT",
+                   help="start every run's extractor from this encoder.pt (thesis 6.4.2)")
+    p.add_argument("--workers", type=int, default=1, help="local worker processes")
+    p.add_argument("--backend", choices=("local", "ray"), default="local")
+    p.add_argument("--address", help="Ray cluster address (e.g. auto); default: start one")
+    p.add_argument("--shard", help="run only part i/n of the run list (job arrays)")
+    p.add_argument("--no-report", action="store_true", help="skip the report at the end")
+    return p
+
+
+def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
+    args = _parser().parse_args(argv)
+    preset = load_preset(args.preset)
+    for key in ("agents", "seeds", "timesteps", "visibility_update"):
+        if getattr(args, key) is not None:
+            preset[key] = getattr(args, key)
+    preset = load_preset_dict(preset)
+    if args.workers < 1:
+        raise SystemExit(f"--workers {args.workers}: expected ≥ 1")
+    if args.imitation_warm_start and not Path(args.imitation_warm_start).is_file():
+        raise SystemExit(f"--imitation-warm-start {args.imitation_warm_start!r}: no such file")
+    args.out.mkdir(parents=True, exist_ok=True)
+    if not os.access(args.out, os.W_OK):
+        raise SystemExit(f"--out {str(args.out)!r} is not writable")
+    atomic_write_json(args.out / "preset.json", {**preset, "name": str(args.preset)})
+    runs, baselines = plan(preset, args.imitation_warm_start)
+    specs = shard([*baselines, *runs], args.shard)
+    results = run_all(specs, args.out, args.workers, args.backend, args.address)
+    failed = [r for r in results if r["status"] == "failed"]
+    for r in failed:
+        print(f"FAILED {r['run']}: {r['error']}\n{r['traceback']}", file=sys.stderr)
+    print(f"{len(results) - len(failed)} of {len(results)} runs finished "
+          f"({sum(r['status'] == 'skipped' for r in results)} already done)")
+    if not args.no_report and args.shard is None:
+        from sb3_essgg.experiments.report import write_report
+
+        write_report(args.out)
+    if failed:
+        raise SystemExit(1)
+    return results
+
+
+def load_preset_dict(preset: dict[str, Any]) -> dict[str, Any]:
+    """Validate an in-memory preset (after command-line replacements) like a file."""
+    for agent in preset["agents"]:
+        agent_spec(agent)
+    if int(preset["timesteps"]) < 1:
+        raise ValueError(f"timesteps={preset['timesteps']!r}: expected ≥ 1")
+    return dict(preset)
+
+
+if __name__ == "__main__":
+    main()

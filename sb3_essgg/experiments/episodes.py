@@ -1,0 +1,78 @@
+"""Per-episode result tables of an experiment: one CSV row per evaluation episode.
+
+Columns: ``episode`` (index within the evaluation), ``scene``, the env's
+``episode_metrics`` (``node_recall``, ``steps``, ``steps_for_score_1``, ``edge_recall``,
+``path_length``, ``move_success_rate``, ``return``) and ``r0 … rT``, the Node Recall after
+k = 0 … T steps (T = the evaluation's step cap; an episode that ended earlier keeps its final
+recall). Files are written atomically, so a table that exists is complete.
+"""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pandas as pd
+
+from sb3_essgg.io import atomic_open
+
+METRICS = ("node_recall", "steps", "steps_for_score_1", "edge_recall", "path_length",
+           "move_success_rate", "return")
+
+
+def recall_columns(max_steps: int) -> list[str]:
+    """``["r0", …, f"r{max_steps}"]``."""
+    return [f"r{k}" for k in range(max_steps + 1)]
+
+
+def curve(df: pd.DataFrame) -> np.ndarray:
+    """(episodes, T + 1) Node Recall after k steps of a table's ``r0 … rT`` columns."""
+    cols = sorted((c for c in df.columns if re.fullmatch(r"r\d+", c)), key=lambda c: int(c[1:]))
+    return df[cols].to_numpy(dtype=np.float64)
+
+
+def play(env: gym.Env, agent: Any, n_episodes: int, seed: int, max_steps: int,
+         deterministic: bool = False, plot_dir: Path | None = None, plots: int = 0
+         ) -> pd.DataFrame:
+    """Play ``n_episodes`` of ``agent`` (SB3 ``predict``) in ``env`` from ``reset(seed=seed)``
+    and return their table. The starts depend only on ``seed`` and the env's scenes (steps draw
+    no randomness), so agents evaluated with one seed face the same episodes. The first
+    ``plots`` episodes are drawn top-down into ``plot_dir/episode_<i>.png``."""
+    from sb3_essgg.evaluate import run_episodes
+
+    count = [0]
+
+    def draw(env_: gym.Env, record: dict[str, Any]) -> None:
+        if plot_dir is not None and count[0] < plots:
+            env_.unwrapped.top_down(plot_dir / f"episode_{count[0]}.png")
+        count[0] += 1
+
+    records = run_episodes(env, agent, n_episodes, seed=seed, deterministic=deterministic,
+                           on_episode=draw)
+    rows = []
+    for i, r in enumerate(records):
+        curve = np.asarray(r["recalls"], dtype=np.float64)
+        padded = np.full(max_steps + 1, curve[-1])
+        padded[: len(curve)] = curve[: max_steps + 1]
+        rows.append({"episode": i, "scene": r["scene"], **{k: r[k] for k in METRICS},
+                     **dict(zip(recall_columns(max_steps), padded, strict=True))})
+    return pd.DataFrame(rows)
+
+
+def write_table(df: pd.DataFrame, path: Path) -> Path:
+    """Write ``df`` as CSV atomically."""
+    with atomic_open(path, "w", newline="") as fh:
+        df.to_csv(fh, index=False)
+    return path
+
+
+def read_table(path: Path) -> pd.DataFrame:
+    """A table written by :func:`write_table`; ValueError naming the file if it is not one."""
+    df = pd.read_csv(path)
+    missing = [c for c in ("episode", "scene", "node_recall", "steps") if c not in df.columns]
+    if missing:
+        raise ValueError(f"episode table {str(path)!r}: missing columns {missing}")
+    return df

@@ -1,0 +1,289 @@
+"""The report of an experiment folder: thesis Tables 3–7, verdicts against the baselines, and
+the figures.
+
+Usage::
+
+    python -m sb3_essgg.experiments.report OUT      # the ablation runner calls it at the end
+
+Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or baseline × split
+× visibility rule × seed, the per-seed means), ``verdicts.csv`` and PNGs:
+
+* ``recall_after_k_<split>_<rule>.png`` — Node Recall after k steps of every agent and baseline
+  (mean over seeds × episodes, ± 95 % CI of the mean);
+* ``training_<rule>.png`` — Node Recall and episode length over training episodes, smoothed
+  over 100 episodes, ± SE across seeds (thesis Figures 18–20, 23);
+* ``entropy_<rule>.png`` — policy entropy during training (from TensorBoard);
+* the first episodes' top-down trajectories of each agent are linked from the report.
+
+Tables: train = the last ``train_window`` training episodes (thesis: 200) for the agents, and
+evaluation episodes on the training kitchens for the baselines and the verdicts; test = every
+evaluation episode. Each cell is mean ± std over seeds of the per-seed means. The verdict
+compares each agent with the random walk of its own mean length and with the frontier
+explorer of that length, on the same episodes (bootstrap 95 % CI over seeds × episodes,
+:mod:`.stats`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from sb3_essgg.experiments.episodes import curve, read_table, write_table  # noqa: E402
+from sb3_essgg.experiments.runs import train_log  # noqa: E402
+from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
+from sb3_essgg.io import atomic_open, atomic_write_text  # noqa: E402
+
+#: Table columns (thesis Tables 3–7): metric → header.
+TABLE_METRICS = {"node_recall": "Node Recall", "steps": "Mean Steps",
+                 "steps_for_score_1": "Steps-for-Score-1", "edge_recall": "Edge Recall",
+                 "path_length": "Path Length (m)", "move_success_rate": "Move Success"}
+BASELINE_LABELS = {"random_eq": "random walk, same length", "frontier_eq": "frontier, same length",
+                   "random40": "random walk, never stops", "spin": "spin then walk",
+                   "oracle": "oracle expert"}
+
+
+def _runs(out: Path) -> list[dict[str, Any]]:
+    return [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/result.json"))]
+
+
+def collect(out: Path) -> tuple[pd.DataFrame, dict[tuple[str, str, str, str], list[np.ndarray]]]:
+    """(per-seed means table, {(who, split, rule, for_agent): per-seed recall arrays})."""
+    rows, recalls = [], {}
+
+    def add(who: str, split: str, rule: str, seed: int, df: pd.DataFrame, agent: str,
+            kind: str) -> None:
+        m = {k: float(df[k].mean()) for k in TABLE_METRICS if k != "steps_for_score_1"}
+        m["steps_for_score_1"] = m["steps"] / max(1e-6, m["node_recall"])  # eq. 22 on means
+        rows.append({"who": who, "agent": agent, "kind": kind, "split": split,
+                     "visibility_update": rule, "seed": seed, "episodes": len(df), **m})
+        recalls.setdefault((who, split, rule, agent), []).append(df["node_recall"].to_numpy())
+
+    for res in _runs(out):
+        spec = res["spec"]
+        run_dir = out / "runs" / res["run"]
+        agent, rule, seed = spec["agent"], spec["visibility_update"], spec["seed"]
+        window = spec["eval"]["train_window"]
+        log = train_log(run_dir).tail(window)
+        add(agent, "train (training episodes)", rule, seed, log, agent, "agent")
+        for path in sorted((run_dir / "eval").glob("*.csv")):
+            split, who = path.stem.split("_", 1)
+            name = agent if who == "agent" else f"{who}@{agent}"
+            add(name, split, rule, seed, read_table(path), agent,
+                "agent" if who == "agent" else who)
+    for done in sorted((out / "baselines").glob("*/done.json")):
+        spec = json.loads(done.read_text())
+        for path in sorted(done.parent.glob("*.csv")):
+            split, who = path.stem.split("_", 1)
+            add(who, split, spec["visibility_update"], spec["seed"], read_table(path), "",
+                who)
+    return pd.DataFrame(rows), recalls
+
+
+def tables(per_seed: pd.DataFrame) -> pd.DataFrame:
+    """Mean ± std over seeds of each metric, one row per who × split × rule."""
+    keys = ["split", "visibility_update", "who", "kind"]
+    g = per_seed.groupby(keys, sort=False)
+    out = g[list(TABLE_METRICS)].agg(["mean", "std"])
+    out.columns = [f"{m}_{s}" for m, s in out.columns]
+    out["seeds"] = g.size()
+    return out.reset_index()
+
+
+def verdicts(per_seed: pd.DataFrame, recalls: dict) -> pd.DataFrame:
+    """Each agent minus its same-length random walk and frontier explorer, per split × rule."""
+    rows = []
+    for (who, split, rule, agent), a in recalls.items():
+        if who != agent or not agent or split.startswith("train ("):
+            continue
+        for base in ("random_eq", "frontier_eq"):
+            b = recalls.get((f"{base}@{agent}", split, rule, agent))
+            if b is None:
+                continue
+            res = bootstrap_diff(a, b)
+            rows.append({"agent": agent, "split": split, "visibility_update": rule,
+                         "versus": BASELINE_LABELS[base], "diff": res.diff,
+                         "ci_low": res.low, "ci_high": res.high, "verdict": verdict(res)})
+    return pd.DataFrame(rows)
+
+
+def label(who: str) -> str:
+    """Readable row label: ``frontier_eq@a2c_lstm`` → ``frontier, same length (a2c_lstm)``."""
+    base, _, agent = who.partition("@")
+    text = BASELINE_LABELS.get(base, base)
+    return f"{text} ({agent})" if agent else text
+
+
+def _split_order(split: str) -> int:
+    return {"train (training episodes)": 0, "train": 1, "test": 2}.get(split, 3)
+
+
+def _fmt(row: pd.Series, metric: str) -> str:
+    mean, std = row[f"{metric}_mean"], row[f"{metric}_std"]
+    return f"{mean:.3f}" + ("" if pd.isna(std) else f" ± {std:.3f}")
+
+
+def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str]) -> str:
+    lines = ["# Ablation report", ""]
+    groups = sorted(tab.groupby(["split", "visibility_update"], sort=False),
+                    key=lambda g: (_split_order(g[0][0]), g[0][1]))
+    for (split, rule), part in groups:
+        lines += [f"## {split}, visibility_update={rule}", "",
+                  "| agent / baseline | seeds | " + " | ".join(TABLE_METRICS.values()) + " |",
+                  "|---|---|" + "---|" * len(TABLE_METRICS)]
+        for _, row in part.iterrows():
+            lines.append(f"| {label(row['who'])} | {row['seeds']} | "
+                         + " | ".join(_fmt(row, m) for m in TABLE_METRICS) + " |")
+        lines.append("")
+    if len(verd):
+        lines += ["## Verdicts (Node Recall difference, bootstrap 95 % CI over seeds × episodes)",
+                  "", "| agent | split | rule | versus | difference | 95 % CI | verdict |",
+                  "|---|---|---|---|---|---|---|"]
+        for _, r in verd.iterrows():
+            lines.append(f"| {r['agent']} | {r['split']} | {r['visibility_update']} | "
+                         f"{r['versus']} | {r['diff']:+.3f} | [{r['ci_low']:+.3f}, "
+                         f"{r['ci_high']:+.3f}] | {r['verdict']} |")
+        lines.append("")
+    lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
+    return "\n".join(lines) + "\n"
+
+
+def _savefig(fig: plt.Figure, path: Path) -> str:
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path.name
+
+
+def plot_recall_after_k(out: Path, report: Path) -> list[str]:
+    """One figure per split × rule: recall after k steps of every agent and baseline."""
+    curves: dict[tuple[str, str], dict[str, list[np.ndarray]]] = {}
+    for res in _runs(out):
+        rule = res["spec"]["visibility_update"]
+        for path in sorted((out / "runs" / res["run"] / "eval").glob("*.csv")):
+            split, who = path.stem.split("_", 1)
+            name = res["spec"]["agent"] if who == "agent" else f"{who}@{res['spec']['agent']}"
+            curves.setdefault((split, rule), {}).setdefault(label(name), []).append(
+                curve(read_table(path)))
+    for done in sorted((out / "baselines").glob("*/done.json")):
+        rule = json.loads(done.read_text())["visibility_update"]
+        for path in sorted(done.parent.glob("*.csv")):
+            split, who = path.stem.split("_", 1)
+            curves.setdefault((split, rule), {}).setdefault(BASELINE_LABELS[who], []).append(
+                curve(read_table(path)))
+    names = []
+    for (split, rule), by_label in curves.items():
+        fig, ax = plt.subplots(figsize=(9, 4.5))
+        for name, mats in sorted(by_label.items()):
+            m = np.concatenate(mats)  # episodes of all seeds × (k + 1)
+            mean = m.mean(axis=0)
+            half = 1.96 * m.std(axis=0, ddof=1) / np.sqrt(len(m)) if len(m) > 1 else 0 * mean
+            k = np.arange(len(mean))
+            style = "-" if "(" not in name else ":"
+            ax.plot(k, mean, style, label=name)
+            ax.fill_between(k, mean - half, mean + half, alpha=0.08)
+        ax.set(xlabel="steps k", ylabel="Node Recall after k steps",
+               title=f"{split} kitchens, visibility_update={rule}", ylim=(0, 1.02))
+        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+        ax.grid(alpha=0.3)
+        names.append(_savefig(fig, report / f"recall_after_k_{split}_{rule}.png"))
+    return names
+
+
+def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
+    """Training curves per rule: Node Recall and length per episode (rolling mean over
+    ``smooth`` episodes), mean ± SE across seeds, against training episodes."""
+    by_rule: dict[str, dict[str, list[pd.DataFrame]]] = {}
+    for res in _runs(out):
+        log = train_log(out / "runs" / res["run"])
+        by_rule.setdefault(res["spec"]["visibility_update"], {}).setdefault(
+            res["spec"]["agent"], []).append(log)
+    names = []
+    for rule, by_agent in by_rule.items():
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+        for agent, logs in sorted(by_agent.items()):
+            for ax, col in zip(axes, ("node_recall", "l"), strict=True):
+                n = min(len(lg) for lg in logs)
+                w = max(1, min(smooth, n // 5 or 1))
+                rows = np.stack([lg[col].to_numpy()[:n] for lg in logs])
+                sm = np.stack([pd.Series(r).rolling(w, min_periods=1).mean() for r in rows])
+                mean = sm.mean(axis=0)
+                se = sm.std(axis=0, ddof=1) / np.sqrt(len(sm)) if len(sm) > 1 else 0 * mean
+                x = np.arange(1, n + 1)
+                ax.plot(x, mean, label=agent)
+                ax.fill_between(x, mean - se, mean + se, alpha=0.2)
+        axes[0].set(xlabel="training episode", ylabel="Node Recall", ylim=(0, 1.02))
+        axes[1].set(xlabel="training episode", ylabel="episode length (steps)")
+        for ax in axes:
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=8)
+        fig.suptitle(f"training (rolling mean over ≤ {smooth} episodes, ± SE over seeds), "
+                     f"visibility_update={rule}")
+        names.append(_savefig(fig, report / f"training_{rule}.png"))
+    return names
+
+
+def plot_entropy(out: Path, report: Path) -> list[str]:
+    """Policy entropy during training, read from each run's TensorBoard logs."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    series: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
+    for res in _runs(out):
+        for events in sorted((out / "runs" / res["run"] / "tb").rglob("events.out.tfevents.*")):
+            acc = EventAccumulator(str(events.parent))
+            acc.Reload()
+            for tag, sign in (("train/entropy", 1.0), ("train/entropy_loss", -1.0)):
+                if tag in acc.Tags().get("scalars", []):
+                    ev = acc.Scalars(tag)
+                    series.setdefault(res["spec"]["agent"], []).append(
+                        (np.array([e.step for e in ev]), sign * np.array([e.value for e in ev])))
+                    break
+    if not series:
+        return []
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for agent, runs in sorted(series.items()):
+        for i, (steps, values) in enumerate(runs):
+            ax.plot(steps, values, alpha=0.7, label=agent if i == 0 else None)
+    ax.axhline(np.log(15), color="grey", ls="--", lw=1, label="uniform over 15 actions")
+    ax.set(xlabel="env steps", ylabel="policy entropy (nats)")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    return [_savefig(fig, report / "entropy.png")]
+
+
+def write_report(out: Path) -> Path:
+    """Collect every finished run and baseline of ``out`` and write ``out/report/``."""
+    out = Path(out)
+    report = out / "report"
+    per_seed, recalls = collect(out)
+    if per_seed.empty:
+        raise FileNotFoundError(f"{out}: no finished run or baseline to report")
+    write_table(per_seed, report / "results.csv")
+    tab, verd = tables(per_seed), verdicts(per_seed, recalls)
+    if len(verd):
+        with atomic_open(report / "verdicts.csv", "w", newline="") as fh:
+            verd.to_csv(fh, index=False)
+    figures = plot_recall_after_k(out, report) + plot_training(out, report) \
+        + plot_entropy(out, report)
+    atomic_write_text(report / "report.md", markdown(tab, verd, figures))
+    print(f"wrote {report / 'report.md'}")
+    return report / "report.md"
+
+
+def main(argv: list[str] | None = None) -> Path:
+    p = argparse.ArgumentParser(prog="python -m sb3_essgg.experiments.report",
+                                description="Tables, verdicts and figures of an experiment.")
+    p.add_argument("out", type=Path, help="the experiment folder (--out of the runner)")
+    return write_report(p.parse_args(argv).out)
+
+
+if __name__ == "__main__":
+    main()

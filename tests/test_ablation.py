@@ -1,0 +1,123 @@
+"""The ablation runner end to end on the smoke preset: runs, skips, resumes, reports."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from sb3_essgg.experiments import ablation
+from sb3_essgg.experiments.agents import AGENTS, agent_hyperparams
+from sb3_essgg.experiments.runs import latest_checkpoint
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_presets_load_and_plan_every_agent_seed_and_rule():
+    for name in ("thesis", "fast", "smoke"):
+        preset = ablation.load_preset(name)
+        runs, baselines = ablation.plan(preset)
+        rules = preset["visibility_update"]
+        assert len(runs) == len(preset["agents"]) * len(preset["seeds"]) * len(rules)
+        assert len(baselines) == len(preset["seeds"]) * len(rules)
+        assert len({r.run_id for r in runs}) == len(runs)
+    thesis = ablation.load_preset("thesis")
+    assert sorted(thesis["agents"]) == sorted(AGENTS) and len(thesis["seeds"]) == 10
+    assert thesis["timesteps"] == 266_000 and thesis["eval"]["episodes"] == 300
+
+
+def test_bad_presets_and_shards_name_the_problem(tmp_path):
+    with pytest.raises(ValueError, match="unknown preset 'nope'"):
+        ablation.load_preset("nope")
+    bad = tmp_path / "bad.yml"
+    bad.write_text("agents: [a2c_lstm]\nseeds: [0]\ntimesteps: 10\ncolour: red\n")
+    with pytest.raises(ValueError, match=r"unknown keys \['colour'\]"):
+        ablation.load_preset(str(bad))
+    bad.write_text("agents: [ppo_gru]\nseeds: [0]\ntimesteps: 10\n")
+    with pytest.raises(ValueError, match="unknown agent 'ppo_gru'"):
+        ablation.load_preset(str(bad))
+    items = list(range(10))
+    assert ablation.shard(items, "1/4") == [1, 5, 9]
+    assert sorted(sum((ablation.shard(items, f"{i}/3") for i in range(3)), [])) == items
+    with pytest.raises(ValueError, match="expected 0 ≤ i < n"):
+        ablation.shard(items, "4/4")
+
+
+def test_agent_blocks_keep_the_thesis_values_and_apply_overrides():
+    block = agent_hyperparams("a2c_lstm", vision="none",
+                              overrides={"env_kwargs": {"visibility_update": "once_per_pose"},
+                                         "policy_kwargs": {"hidden_dim": 64}})
+    assert block["env_kwargs"]["step_penalty"] == 0.014  # Table 2, A2C-LSTM
+    assert block["env_kwargs"]["visibility_update"] == "once_per_pose"
+    assert block["policy_kwargs"]["hidden_dim"] == 64 and block["vf_coef"] == 1.0
+    reinforce = agent_hyperparams("reinforce_transformer", overrides={
+        "policy_kwargs": {"net_arch": {"pi": [8], "vf": [8]}}})
+    assert reinforce["env_kwargs"]["step_penalty"] == 0.037
+    assert reinforce["policy_kwargs"]["net_arch"] == {"pi": [8]}  # actor-only
+
+
+def _run(out: Path, *extra: str) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "sb3_essgg.experiments.ablation", "--preset", "smoke",
+           "--out", str(out), *extra]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=ROOT,
+                          env={**os.environ, "OMP_NUM_THREADS": "1"})
+
+
+@pytest.mark.slow
+def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
+    out = tmp_path / "smoke"
+    done = _run(out, "--workers", "2")
+    assert done.returncode == 0, done.stderr[-3000:]
+    report = out / "report"
+    for name in ("report.md", "results.csv", "recall_after_k_test_every_step.png",
+                 "training_every_step.png", "verdicts.csv"):
+        assert (report / name).is_file(), name
+    results = pd.read_csv(report / "results.csv")
+    for agent in AGENTS:
+        for who in (agent, f"random_eq@{agent}", f"frontier_eq@{agent}"):
+            assert set(results.loc[results["who"] == who, "split"]) >= {"train", "test"}, who
+    assert {"random40", "spin", "oracle"} <= set(results["who"])
+    verdicts = pd.read_csv(report / "verdicts.csv")
+    assert len(verdicts) == len(AGENTS) * 2 * 2  # agents × (random, frontier) × splits
+    assert set(verdicts["verdict"]) <= {"better", "not distinguishable", "worse"}
+    # each run is a zoo experiment the evaluate CLI reads
+    run = out / "runs" / "a2c_lstm-every_step-s0"
+    assert (run / "logs" / "recurrent_a2c" / "ESSGG-v0_1" / "ESSGG-v0.zip").is_file()
+    stamp = (run / "result.json").stat().st_mtime_ns
+    again = _run(out)
+    assert again.returncode == 0, again.stderr[-3000:]
+    assert "5 of 5 runs finished (5 already done)" in again.stdout
+    assert (run / "result.json").stat().st_mtime_ns == stamp
+
+
+@pytest.mark.slow
+def test_killed_run_resumes_from_its_last_checkpoint(tmp_path):
+    out = tmp_path / "kill"
+    args = [sys.executable, "-m", "sb3_essgg.experiments.ablation", "--preset", "smoke",
+            "--out", str(out), "--agents", "a2c_lstm", "--timesteps", "4000", "--no-report"]
+    proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL, env={**os.environ, "OMP_NUM_THREADS": "1"})
+    run = out / "runs" / "a2c_lstm-every_step-s0"
+    deadline = time.monotonic() + 300
+    while time.monotonic() < deadline and latest_checkpoint(run)[1] < 200:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=60)
+    _, at_kill = latest_checkpoint(run) if (run / "progress.json").is_file() else (None, 0)
+    assert 200 <= at_kill < 4000, at_kill  # killed mid-training, after a checkpoint
+    assert not (run / "result.json").exists()
+    done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=600,
+                          env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert done.returncode == 0, done.stderr[-3000:]
+    progress = json.loads((run / "progress.json").read_text())
+    assert len(progress["segments"]) == 2
+    assert progress["segments"][1]["offset"] == at_kill  # continued, not restarted
+    result = json.loads((run / "result.json").read_text())
+    assert result["steps"] >= 4000
