@@ -171,14 +171,21 @@ def test_extractor_dimensions_and_modes():
         ESSGGExtractor(space, vision="frozen")
 
 
-def test_a2c_learns_saves_and_reloads_identically(tmp_path):
+def test_a2c_updates_saves_and_reloads_identically(tmp_path):
     kwargs = {"scenes": ["FloorPlan4"], "observe_rgb": False}
     env = gym.make("ESSGG-v0", **kwargs)
     model = A2C("MultiInputPolicy", env, n_steps=8, seed=0, device="cpu",
                 policy_kwargs={"features_extractor_class": ESSGGExtractor,
                                "features_extractor_kwargs": {"vision": "none",
                                                              "graph_hidden": 32}})
+    before = {k: v.clone() for k, v in model.policy.state_dict().items()}
     model.learn(64)
+    assert model.num_timesteps == 64 and model._n_updates == 8
+    # the gradient steps reached the graph encoders, not only the heads
+    after = model.policy.state_dict()
+    changed = {k.split(".")[1] for k in before if not torch.equal(before[k], after[k])
+               and k.startswith("features_extractor.")}
+    assert {"lssg", "gssg", "action_embedding"} <= changed, changed
     model.save(tmp_path / "a2c.zip")
     loaded = A2C.load(tmp_path / "a2c.zip", env=gym.make("ESSGG-v0", **kwargs), device="cpu")
     _, obs = _observations(5)

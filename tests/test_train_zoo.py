@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
 
 import pytest
+import torch
 
 from sb3_essgg import evaluate
 from sb3_essgg.checkpoints import experiment_dir
@@ -160,5 +162,43 @@ def test_repo_hyperparams_build_and_learn(conf):
         hp["batch_size"] = 8
     model = algo(hp.pop("policy"), gym.make("ESSGG-v0", **env_kwargs), policy_kwargs=pk,
                  device="cpu", seed=0, **hp)
+    before = [p.detach().clone() for p in model.policy.parameters()]
     model.learn(16)
-    assert model.num_timesteps >= 16
+    assert model.num_timesteps >= 16 and model._n_updates >= 1
+    assert any(not torch.equal(a, b) for a, b in zip(before, model.policy.parameters(),
+                                                      strict=True)), "no parameter changed"
+
+
+CACHED_CONF = '''
+import copy, runpy
+hp = copy.deepcopy(runpy.run_path(%(shipped)r)["hyperparams"])
+block = hp["ESSGG-v0"]
+block.update(n_envs=1, n_steps=8)
+block["env_kwargs"].update(scenes=["FloorPlan4"], image_size=32)
+block["policy_kwargs"]["features_extractor_kwargs"].update(graph_hidden=16, vision_dim=16)
+block["policy_kwargs"]["net_arch"] = {"pi": [16], "vf": [16]}
+hyperparams = hp
+'''
+
+
+@pytest.mark.slow
+def test_shipped_cached_vision_config_trains_through_train_py(tmp_path, monkeypatch):
+    """hyperparams/a2c.py as shipped (frozen ResNet18 features cached per pose through
+    CachedVisionWrapper), shrunk to one kitchen and 32×32 renders."""
+    conf = tmp_path / "cached_a2c.py"
+    conf.write_text(CACHED_CONF % {"shipped": str(ROOT / "hyperparams" / "a2c.py")})
+    cache = tmp_path / "cache"
+    env = {**os.environ, "ESSGG_CACHE_DIR": str(cache), "OMP_NUM_THREADS": "1"}
+    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "a2c", "--env", "ESSGG-v0",
+           "-n", "32", "-f", str(tmp_path / "logs"), "--seed", "0", "--conf-file", str(conf)]
+    proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600,
+                          env=env)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+    assert [p.name for p in cache.rglob("*.npy")] == ["FloorPlan4.npy"]
+    run = experiment_dir(tmp_path / "logs", "a2c")
+    config = (run / "ESSGG-v0" / "config.yml").read_text()
+    assert "CachedVisionWrapper" in config and "cached" in config
+    monkeypatch.setenv("ESSGG_CACHE_DIR", str(cache))
+    results = evaluate.main(["--algo", "a2c", "-f", str(tmp_path / "logs"), "--scenes",
+                             "FloorPlan4", "--episodes", "2"])
+    assert results["every_step"]["a2c"]["summary"]["overall"]["episodes"] == 2
