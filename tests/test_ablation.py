@@ -121,3 +121,19 @@ def test_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     assert progress["segments"][1]["offset"] == at_kill  # continued, not restarted
     result = json.loads((run / "result.json").read_text())
     assert result["steps"] >= 4000
+
+
+@pytest.mark.slow
+def test_ray_backend_and_shards_land_in_one_folder(tmp_path):
+    pytest.importorskip("ray")
+    out = tmp_path / "dist"
+    two = ["--agents", "a2c_lstm", "reinforce_lstm", "--no-report"]
+    first = _run(out, *two, "--shard", "0/2")  # baselines + reinforce_lstm
+    assert first.returncode == 0, first.stderr[-3000:]
+    assert "2 of 2 runs finished (0 already done)" in first.stdout
+    second = _run(out, *two, "--backend", "ray", "--workers", "2")  # a local 2-CPU Ray
+    assert second.returncode == 0, second.stderr[-3000:]
+    assert "3 of 3 runs finished (2 already done)" in second.stdout
+    assert sorted(p.name for p in (out / "runs").iterdir()) == [
+        "a2c_lstm-every_step-s0", "reinforce_lstm-every_step-s0"]
+    assert all((p / "result.json").is_file() for p in (out / "runs").iterdir())

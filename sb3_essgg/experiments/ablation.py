@@ -135,7 +135,10 @@ def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
     if backend == "ray":
         import ray
 
-        ray.init(address=address, ignore_reinit_error=True)
+        # Without an address Ray starts a local cluster of --workers CPUs.
+        ray.init(address=address, num_cpus=None if address else max(1, workers),
+                 ignore_reinit_error=True, include_dashboard=False,
+                 runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}})
         task = ray.remote(num_cpus=1)(_execute)
         pending = {task.remote(s, str(out)): s for s in specs}
         while pending:
