@@ -61,7 +61,8 @@ def main() -> None:
     dt, poses = _drive(env, actions, args.seed)
     results["graph_only"] = {"steps_per_s": args.steps / dt}
 
-    env = gym.make("ESSGG-v0", scenes=args.scenes, image_size=args.image_size)
+    env = gym.make("ESSGG-v0", scenes=args.scenes, image_size=args.image_size,
+                   observe_rgb=True)
     essgg_env.shared_render_cache().clear()
     dt, _ = _drive(env, actions, args.seed)
     results["render_cold"] = {"steps_per_s": args.steps / dt,

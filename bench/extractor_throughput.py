@@ -35,7 +35,7 @@ from sb3_essgg.features import ESSGGExtractor
 
 
 def _observations(n: int, seed: int = 0) -> tuple[spaces.Dict, dict[str, np.ndarray]]:
-    env = gym.make("ESSGG-v0", scenes="train")
+    env = gym.make("ESSGG-v0", scenes="train", observe_rgb=True)
     rng = np.random.default_rng(seed)
     obs, _ = env.reset(seed=seed)
     out = []

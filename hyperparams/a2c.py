@@ -7,7 +7,14 @@ without the wrapper is the graph-only variant, ``"finetune"`` with ``observe_rgb
 thesis's end-to-end one. A ``.py`` file because the zoo ``eval()``s string policy_kwargs.
 """
 
-from sb3_essgg.zoo import CACHED_VISION, METRICS_CALLBACK, TABLE_8, env_kwargs, policy_kwargs
+from sb3_essgg.zoo import (
+    CACHED_VISION,
+    METRICS_CALLBACK,
+    MONITOR_KWARGS,
+    TABLE_8,
+    env_kwargs,
+    policy_kwargs,
+)
 
 hyperparams = {
     "ESSGG-v0": {
@@ -23,5 +30,6 @@ hyperparams = {
         "env_kwargs": env_kwargs(step_penalty=0.014),
         "env_wrapper": CACHED_VISION,
         "callback": METRICS_CALLBACK,
+        "monitor_kwargs": MONITOR_KWARGS,
     }
 }

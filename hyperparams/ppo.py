@@ -4,7 +4,14 @@ Same encoder, cached vision and env block as ``a2c.py`` (Table 8 lr, γ, clip; T
 PPO-specific values are SB3 defaults scaled to 40-step episodes.
 """
 
-from sb3_essgg.zoo import CACHED_VISION, METRICS_CALLBACK, TABLE_8, env_kwargs, policy_kwargs
+from sb3_essgg.zoo import (
+    CACHED_VISION,
+    METRICS_CALLBACK,
+    MONITOR_KWARGS,
+    TABLE_8,
+    env_kwargs,
+    policy_kwargs,
+)
 
 hyperparams = {
     "ESSGG-v0": {
@@ -22,5 +29,6 @@ hyperparams = {
         "env_kwargs": env_kwargs(step_penalty=0.014),
         "env_wrapper": CACHED_VISION,
         "callback": METRICS_CALLBACK,
+        "monitor_kwargs": MONITOR_KWARGS,
     }
 }

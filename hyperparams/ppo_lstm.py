@@ -4,7 +4,14 @@ ESSGGExtractor features with a 2-layer LSTM of 512 (Table 8), lr 1e-4, γ 0.99, 
 ρ 0.014 (Table 2, A2C-LSTM), cached frozen vision as in ``a2c.py``.
 """
 
-from sb3_essgg.zoo import CACHED_VISION, METRICS_CALLBACK, TABLE_8, env_kwargs, policy_kwargs
+from sb3_essgg.zoo import (
+    CACHED_VISION,
+    METRICS_CALLBACK,
+    MONITOR_KWARGS,
+    TABLE_8,
+    env_kwargs,
+    policy_kwargs,
+)
 
 hyperparams = {
     "ESSGG-v0": {
@@ -22,5 +29,6 @@ hyperparams = {
         "env_kwargs": env_kwargs(step_penalty=0.014),
         "env_wrapper": CACHED_VISION,
         "callback": METRICS_CALLBACK,
+        "monitor_kwargs": MONITOR_KWARGS,
     }
 }

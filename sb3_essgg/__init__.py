@@ -1,8 +1,8 @@
 """sb3-essgg: Stable-Baselines3 plugin for Embodied Semantic Scene Graph Generation.
 
-Importing the package registers the Gymnasium environment ``ESSGG-v0`` (Gymnasium ≥ 1.0 no
-longer reads entry points, so registration happens here; the rl-zoo takes
-``--gym-packages sb3_essgg``).
+Importing the package registers the Gymnasium environments ``ESSGG-v0`` and
+``ESSGG-CachedVision-v0`` (Gymnasium ≥ 1.0 no longer reads entry points, so registration
+happens here; the rl-zoo takes ``--gym-packages sb3_essgg``).
 """
 
 import gymnasium as gym
@@ -10,9 +10,15 @@ import gymnasium as gym
 __version__ = "0.1.0"
 
 ENV_ID = "ESSGG-v0"
+#: ``ESSGG-v0`` with frozen ResNet18 features cached per pose (``CachedVisionWrapper``): the
+#: observation layout of the shipped cached-vision configs (``hyperparams/a2c.py`` …).
+CACHED_VISION_ENV_ID = "ESSGG-CachedVision-v0"
 
+# The env enforces its own ``max_steps`` (truncation), so no TimeLimit wrapper is added.
 if ENV_ID not in gym.registry:
-    # The env enforces its own ``max_steps`` (truncation), so no TimeLimit wrapper is added.
     gym.register(id=ENV_ID, entry_point="sb3_essgg.envs.essgg_env:ESSGGEnv")
+if CACHED_VISION_ENV_ID not in gym.registry:
+    gym.register(id=CACHED_VISION_ENV_ID,
+                 entry_point="sb3_essgg.features.vision_cache:make_cached_vision_env")
 
-__all__ = ["ENV_ID", "__version__"]
+__all__ = ["CACHED_VISION_ENV_ID", "ENV_ID", "__version__"]

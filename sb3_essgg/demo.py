@@ -28,7 +28,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     args = parser.parse_args(argv)
 
     env = gym.make(ENV_ID, scenes=args.scene, max_steps=args.max_steps,
-                   render_mode="rgb_array")
+                   observe_rgb=True, render_mode="rgb_array")
     agent = make_agent(args.agent, seed=args.seed, stop_prob=0.0)
     obs, info = env.reset(seed=args.seed)
     print(f"{args.scene}: start at x={info['pose'][0]} z={info['pose'][1]} "

@@ -231,7 +231,7 @@ def test_check_env_gymnasium_and_sb3():
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
     env = gym.make("ESSGG-v0", scenes=["FloorPlan1", "FloorPlan14"], image_size=64,
-                   render_mode="rgb_array").unwrapped
+                   observe_rgb=True, render_mode="rgb_array").unwrapped
     check_env(env)
     with pytest.warns(UserWarning, match="unconventional shape"):
         sb3_check_env(env)

@@ -151,7 +151,7 @@ def test_empty_graphs_give_defined_vectors():
 
 @pytest.mark.filterwarnings("ignore:ResNet18 ImageNet weights")
 def test_extractor_dimensions_and_modes():
-    env = gym.make("ESSGG-v0", scenes="FloorPlan1", image_size=64)
+    env = gym.make("ESSGG-v0", scenes="FloorPlan1", image_size=64, observe_rgb=True)
     space = env.observation_space
     obs, _ = env.reset(seed=0)
     batch = preprocess_obs({k: torch.as_tensor(np.asarray(v))[None] for k, v in obs.items()},
@@ -204,7 +204,7 @@ def test_sb3_ortho_init_keeps_imagenet_backbone(tmp_path):
     torch.manual_seed(3)
     weights = tmp_path / "resnet18.pth"
     torch.save(resnet18(weights=None).state_dict(), weights)
-    env = gym.make("ESSGG-v0", scenes="FloorPlan4", image_size=64)
+    env = gym.make("ESSGG-v0", scenes="FloorPlan4", image_size=64, observe_rgb=True)
     model = A2C("MultiInputPolicy", env, n_steps=4, device="cpu", seed=0, policy_kwargs={
         "features_extractor_class": ESSGGExtractor,
         "features_extractor_kwargs": {"vision": "frozen", "vision_weights": str(weights),

@@ -45,7 +45,8 @@ def test_recorded_visible_objects_appear_in_render():
 
 
 def test_image_changes_when_agent_moves_and_turns():
-    env = gym.make("ESSGG-v0", scenes="FloorPlan1", image_size=64, render_mode="rgb_array")
+    env = gym.make("ESSGG-v0", scenes="FloorPlan1", image_size=64, observe_rgb=True,
+                   render_mode="rgb_array")
     obs, _ = env.reset(options={"pose": (-1.0, 1.0, 180)})
     frame = env.render()
     assert frame.shape == (64, 64, 3) and frame.dtype == np.uint8

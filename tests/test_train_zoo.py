@@ -27,6 +27,7 @@ hyperparams = {"ESSGG-v0": {
     "env_kwargs": {"scenes": ["FloorPlan4", "FloorPlan11"], "observe_rgb": False,
                    "step_penalty": 0.014},
     "callback": "sb3_essgg.callbacks.EpisodeMetricsCallback",
+    "monitor_kwargs": {"info_keywords": ("node_recall", "steps")},
 }}
 '''
 
@@ -85,6 +86,8 @@ def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
     run = experiment_dir(tmp_path / "logs", "a2c")
     assert (run / "ESSGG-v0.zip").is_file()
+    monitor = (run / "0.monitor.csv").read_text().splitlines()
+    assert monitor[1] == "r,l,t,node_recall,steps" and len(monitor) > 3  # the task's metric
 
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
@@ -143,7 +146,8 @@ def test_repo_hyperparams_build_and_learn(conf):
     # Variants are named <algo>_<variant>.py (a2c_graph, reinforce_transformer, …).
     algo = ALGOS[max((a for a in ALGOS if conf.stem == a or conf.stem.startswith(f"{a}_")),
                      key=len)]
-    for key in ("n_timesteps", "n_envs", "env_wrapper", "callback"):
+    assert hp["monitor_kwargs"]["info_keywords"][0] == "node_recall"  # zoo Monitor CSVs
+    for key in ("n_timesteps", "n_envs", "env_wrapper", "callback", "monitor_kwargs"):
         hp.pop(key, None)
     env_kwargs = {**hp.pop("env_kwargs"), "scenes": "FloorPlan4"}
     assert env_kwargs["observe_rgb"] is False
@@ -202,3 +206,12 @@ def test_shipped_cached_vision_config_trains_through_train_py(tmp_path, monkeypa
     results = evaluate.main(["--algo", "a2c", "-f", str(tmp_path / "logs"), "--scenes",
                              "FloorPlan4", "--episodes", "2"])
     assert results["every_step"]["a2c"]["summary"]["overall"]["episodes"] == 2
+    # plain SB3 loading with the registered id of this observation layout
+    import gymnasium as gym
+    from stable_baselines3 import A2C
+
+    env = gym.make("ESSGG-CachedVision-v0", scenes=["FloorPlan4"], image_size=32)
+    model = A2C.load(run / "ESSGG-v0.zip", env=env, device="cpu")
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs)
+    assert env.action_space.contains(action)

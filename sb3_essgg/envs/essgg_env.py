@@ -112,8 +112,9 @@ class ESSGGEnv(gym.Env):
     :param scene_sampling: ``"random"`` (a scene drawn uniformly per episode) or ``"cycle"``
         (each scene once per round, shuffled per round: the thesis's macro-episodes).
     :param image_size: render size in pixels, an int (square) or (H, W) (thesis 224).
-    :param observe_rgb: include the ``rgb`` render (needed by ``vision`` other than
-        ``"none"``/``"cached"``).
+    :param observe_rgb: include the ``rgb`` render (needed by the extractor's
+        ``vision="finetune"``/``"frozen"``). Default False, as in every shipped config (graph-only
+        or cached vision), so ``gym.make("ESSGG-v0")`` has their observation layout.
     :param observe_depth: include the ``depth`` image.
     :param fov_deg: horizontal field of view of the render in degrees (AI2-THOR's 90).
     :param camera_height: camera height above the floor in metres (1.5).
@@ -132,7 +133,8 @@ class ESSGGEnv(gym.Env):
 
     ## Version History
 
-    * v0: the thesis environment on the 13 recorded kitchens (scene format 1).
+    * v0: the thesis environment on the 13 recorded kitchens (scene format 1); ``observe_rgb``
+      defaults to False since the codebase-shape release (it was True).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -140,7 +142,7 @@ class ESSGGEnv(gym.Env):
     def __init__(self, scenes: str | Sequence[str] = "train", max_steps: int = 40,
                  step_penalty: float = 0.014, visibility_update: str = "every_step",
                  scene_sampling: str = "random", image_size: int | tuple[int, int] = 224,
-                 observe_rgb: bool = True, observe_depth: bool = False,
+                 observe_rgb: bool = False, observe_depth: bool = False,
                  fov_deg: float = 90.0, camera_height: float = 1.5,
                  max_nodes: int = 96, max_edges: int = 192, alpha: float = 0.9,
                  seen_threshold: float = 0.8, lambda_node: float = 0.1, lambda_p: float = 0.5,

@@ -36,9 +36,7 @@ from sb3_essgg import ENV_ID
 from sb3_essgg.experiments.agents import agent_spec
 from sb3_essgg.experiments.episodes import play, read_table, write_table
 from sb3_essgg.io import atomic_write_json, atomic_write_text
-
-#: Training-time metrics the Monitor CSV carries (``monitor_kwargs`` of every run).
-MONITOR_KEYWORDS = ("node_recall", "edge_recall", "steps", "path_length", "move_success_rate")
+from sb3_essgg.zoo.blocks import MONITOR_KWARGS
 
 
 @dataclass(frozen=True)
@@ -81,7 +79,7 @@ class RunSpec:
         over: dict[str, Any] = json.loads(json.dumps(self.overrides))  # deep copy
         env = over.setdefault("env_kwargs", {})
         env["visibility_update"] = self.visibility_update
-        over["monitor_kwargs"] = {"info_keywords": MONITOR_KEYWORDS}  # Monitor wants a tuple
+        over["monitor_kwargs"] = MONITOR_KWARGS  # the thesis block has it; a tuple for Monitor
         if self.warm_start:
             pk = over.setdefault("policy_kwargs", {})
             pk.setdefault("features_extractor_kwargs", {})["pretrained_encoder"] = \

@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import os
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -147,3 +148,14 @@ class CachedVisionWrapper(gym.ObservationWrapper):
         observation.pop("rgb", None)
         observation["rgb_features"] = self._features[base.scene.name][base.pose_index].copy()
         return observation
+
+
+def make_cached_vision_env(vision_weights: str | None = None, cache_dir: str | None = None,
+                           batch_size: int = 64, **env_kwargs: Any) -> gym.Env:
+    """The registered ``ESSGG-CachedVision-v0``: ``ESSGG-v0`` (``observe_rgb=False``) in a
+    :class:`CachedVisionWrapper` — the observation layout of the shipped cached-vision configs,
+    so ``A2C.load(path, env=gym.make("ESSGG-CachedVision-v0"))`` reads their checkpoints."""
+    from sb3_essgg.envs.essgg_env import ESSGGEnv
+
+    return CachedVisionWrapper(ESSGGEnv(**{"observe_rgb": False, **env_kwargs}),
+                               vision_weights, cache_dir, batch_size)

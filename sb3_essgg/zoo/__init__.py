@@ -6,9 +6,17 @@ lines (:mod:`~sb3_essgg.zoo.cli`).
 The ``hyperparams/*.py`` files import their building blocks from here.
 """
 
-from sb3_essgg.zoo.blocks import CACHED_VISION, METRICS_CALLBACK, TABLE_8, env_kwargs, policy_kwargs
+from sb3_essgg.zoo.blocks import (
+    CACHED_VISION,
+    METRICS_CALLBACK,
+    MONITOR_KWARGS,
+    TABLE_8,
+    env_kwargs,
+    policy_kwargs,
+)
 from sb3_essgg.zoo.registration import ZOO_ALGOS, register_zoo
 from sb3_essgg.zoo.thesis import STEP_PENALTY, THESIS_TIMESTEPS, thesis_hyperparams
 
-__all__ = ["CACHED_VISION", "METRICS_CALLBACK", "STEP_PENALTY", "TABLE_8", "THESIS_TIMESTEPS",
-           "ZOO_ALGOS", "env_kwargs", "policy_kwargs", "register_zoo", "thesis_hyperparams"]
+__all__ = ["CACHED_VISION", "METRICS_CALLBACK", "MONITOR_KWARGS", "STEP_PENALTY", "TABLE_8",
+           "THESIS_TIMESTEPS", "ZOO_ALGOS", "env_kwargs", "policy_kwargs", "register_zoo",
+           "thesis_hyperparams"]

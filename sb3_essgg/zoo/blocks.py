@@ -15,6 +15,10 @@ from sb3_essgg.features import ESSGGExtractor
 CACHED_VISION = "sb3_essgg.features.vision_cache.CachedVisionWrapper"
 #: Callback logging ``info["episode_metrics"]`` as ``essgg/*`` TensorBoard scalars.
 METRICS_CALLBACK = "sb3_essgg.callbacks.EpisodeMetricsCallback"
+#: Per-episode metrics the zoo's Monitor writes beside reward and length (``monitor.csv``,
+#: the zoo's plots, SB3's ``ep_info_buffer``): the env puts them in every step's info.
+MONITOR_KWARGS = {"info_keywords": ("node_recall", "edge_recall", "steps", "path_length",
+                                    "move_success_rate")}
 #: Thesis Table 8 values shared by every algorithm.
 TABLE_8 = {"learning_rate": 1e-4, "gamma": 0.99, "max_grad_norm": 0.5}
 

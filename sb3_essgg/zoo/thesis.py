@@ -16,7 +16,13 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from sb3_essgg.zoo.blocks import CACHED_VISION, METRICS_CALLBACK, TABLE_8, env_kwargs
+from sb3_essgg.zoo.blocks import (
+    CACHED_VISION,
+    METRICS_CALLBACK,
+    MONITOR_KWARGS,
+    TABLE_8,
+    env_kwargs,
+)
 
 #: Table 2: step penalty ρ per (algorithm, sequence model).
 STEP_PENALTY = {("recurrent_a2c", "lstm"): 0.014, ("recurrent_a2c", "transformer"): 0.013,
@@ -57,6 +63,7 @@ def thesis_hyperparams(algo: str, sequence_model: str, vision: str = "cached"
         "env_kwargs": env_kwargs(STEP_PENALTY[(algo, sequence_model)], max_steps=40,
                                  scene_sampling="cycle", observe_rgb=vision == "finetune"),
         "callback": METRICS_CALLBACK,
+        "monitor_kwargs": MONITOR_KWARGS,
     }
     if vision == "cached":
         block["env_wrapper"] = CACHED_VISION
