@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from stable_baselines3.common.callbacks import BaseCallback
 
-#: ``info["episode_metrics"]`` entries logged under ``essgg/…``.
-LOGGED = ("node_recall", "steps", "edge_recall", "steps_for_score_1", "path_length",
-          "move_success_rate")
+from sb3_essgg.metrics import steps_for_score_1
+
+#: ``info["episode_metrics"]`` entries logged under ``essgg/…`` (means since the last dump).
+LOGGED = ("node_recall", "steps", "edge_recall", "path_length", "move_success_rate")
 
 
 class EpisodeMetricsCallback(BaseCallback):
@@ -25,5 +26,9 @@ class EpisodeMetricsCallback(BaseCallback):
             self.episodes += 1
             for key in LOGGED:
                 self.logger.record_mean(f"essgg/{key}", float(metrics[key]))
+            # eq. 22 on the means logged since the last dump (one definition of the metric)
+            means = self.logger.name_to_value
+            self.logger.record("essgg/steps_for_score_1", steps_for_score_1(
+                means["essgg/steps"], means["essgg/node_recall"]))
             self.logger.record("essgg/episodes", self.episodes)
         return True

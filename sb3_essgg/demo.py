@@ -16,6 +16,7 @@ import gymnasium as gym
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, make_agent
 from sb3_essgg.envs.essgg_env import MOVES, ROTATIONS
+from sb3_essgg.metrics import steps_for_score_1
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:
@@ -47,7 +48,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     png = args.out / f"top_down_{args.scene}.png"
     env.unwrapped.top_down(png)
     print(f"\nNode Recall {m['node_recall']:.3f} in {m['steps']:.0f} steps "
-          f"(Steps-for-Score-1 {m['steps_for_score_1']:.1f}, edge recall "
+          f"(Steps-for-Score-1 {steps_for_score_1(m['steps'], m['node_recall']):.1f}, edge recall "
           f"{m['edge_recall']:.3f}, path {m['path_length']:.2f} m)")
     print(f"wrote {png} and {args.out / 'first_view.png'}")
     return m

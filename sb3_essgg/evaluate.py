@@ -89,7 +89,7 @@ def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mo
     print(f"{'scene':<12} {'NodeRecall':>16} {'MeanSteps':>16} {'StepsForScore1':>15}")
     for name, m in summary.items():
         print(f"{name:<12} {m['node_recall_mean']:>8.3f} ± {m['node_recall_std']:<5.3f} "
-              f"{m['mean_steps']:>8.2f} ± {m['steps_std']:<5.2f} "
+              f"{m['steps_mean']:>8.2f} ± {m['steps_std']:<5.2f} "
               f"{m['steps_for_score_1']:>15.2f}")
     curve = recall_curve([r["recalls"] for r in records], args.max_steps)
     return {"agent": label, "summary": summary, "recall_curve": curve.tolist()}
@@ -101,7 +101,7 @@ def _compare_random(args: argparse.Namespace, mode: str, overrides: dict[str, An
     length (its Stop probability from :func:`stop_prob_for_mean_length`), on the same
     settings and seed; adds it to ``results`` as ``"random"`` with its ``"stop_prob"``."""
     first = next(iter(results.values()))
-    length = first["summary"]["overall"]["mean_steps"]
+    length = first["summary"]["overall"]["steps_mean"]
     p = stop_prob_for_mean_length(length, args.max_steps)
     print(f"\nrandom walk of equal mean length: stop_prob={p:.4f}, expected length "
           f"{expected_length(p, args.max_steps):.2f} steps (cap {args.max_steps}) = the "
@@ -199,7 +199,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                   f"{'SfS1':>7}")
             for label, r in results[mode].items():
                 m = r["summary"]["overall"]
-                print(f"{label:<32} {m['node_recall_mean']:>11.3f} {m['mean_steps']:>10.2f} "
+                print(f"{label:<32} {m['node_recall_mean']:>11.3f} {m['steps_mean']:>10.2f} "
                       f"{m['steps_for_score_1']:>7.2f}")
     if args.out:
         _write_outputs(args.out, results)

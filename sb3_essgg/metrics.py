@@ -59,15 +59,16 @@ def recall_curve(recalls: Sequence[Sequence[float]], max_steps: int) -> np.ndarr
 
 
 def aggregate(episodes: Sequence[Mapping[str, float]]) -> dict[str, float]:
-    """Mean and std over episodes of each per-episode metric (``info["episode_metrics"]``),
-    plus the thesis's ``steps_for_score_1`` = eq. 22 applied to the means, and ``episodes``."""
+    """``<metric>_mean`` and ``<metric>_std`` over episodes of each per-episode metric
+    (``info["episode_metrics"]``), ``steps_for_score_1`` = eq. 22 on the means (the only
+    definition: a per-episode ratio explodes when an episode's recall is 0) and ``episodes``
+    (an int)."""
     if not episodes:
         raise ValueError("aggregate of no episodes")
-    out: dict[str, float] = {"episodes": float(len(episodes))}
+    out: dict[str, float] = {"episodes": len(episodes)}
     for key in episodes[0]:
         vals = np.array([float(e[key]) for e in episodes], dtype=np.float64)
         out[f"{key}_mean"] = float(vals.mean())
         out[f"{key}_std"] = float(vals.std())
-    out["mean_steps"] = mean_steps(e["steps"] for e in episodes)
-    out["steps_for_score_1"] = steps_for_score_1(out["mean_steps"], out["node_recall_mean"])
+    out["steps_for_score_1"] = steps_for_score_1(out["steps_mean"], out["node_recall_mean"])
     return out

@@ -124,7 +124,7 @@ def test_stop_and_step_cap_end_episodes():
     _, r, term, trunc, info = env.step(np.array([0, 0]))
     assert term and not trunc and info["steps"] == 1
     m = info["episode_metrics"]
-    assert m["steps"] == 1 and m["steps_for_score_1"] == pytest.approx(1 / m["node_recall"])
+    assert m["steps"] == 1 and "steps_for_score_1" not in m  # eq. 22 is on means only
     with pytest.raises(RuntimeError):
         env.step(np.array([0, 0]))
     env.reset(seed=1, options={"pose": (-1.0, 1.0, 0)})

@@ -23,8 +23,13 @@ def test_metric_formulas():
     curve = recall_curve([[0.1, 0.5], [0.2, 0.3, 0.4, 0.9]], max_steps=3)
     np.testing.assert_allclose(curve, [0.15, 0.4, 0.45, 0.7])
     agg = aggregate([{"node_recall": 0.5, "steps": 10}, {"node_recall": 1.0, "steps": 30}])
-    assert agg["mean_steps"] == 20 and agg["steps_for_score_1"] == pytest.approx(20 / 0.75)
+    assert agg["steps_mean"] == 20 and agg["steps_for_score_1"] == pytest.approx(20 / 0.75)
+    assert agg["episodes"] == 2 and isinstance(agg["episodes"], int)
+    assert "mean_steps" not in agg and "steps_for_score_1_mean" not in agg  # one definition
     assert agg["node_recall_std"] == pytest.approx(0.25)
+    # eq. 22 on the means stays finite when one episode saw nothing
+    agg = aggregate([{"node_recall": 0.0, "steps": 40}, {"node_recall": 0.8, "steps": 20}])
+    assert agg["steps_for_score_1"] == pytest.approx(30 / 0.4)
     with pytest.raises(ValueError):
         recall_curve([[0.1] * 5], max_steps=3)
     with pytest.raises(ValueError):

@@ -274,16 +274,14 @@ class ESSGGEnv(gym.Env):
 
     # -- metrics ------------------------------------------------------------------------------
     def episode_metrics(self) -> dict[str, float]:
-        """Per-episode figures: ``node_recall`` (eq. 20), ``steps``, ``steps_for_score_1``
-        (eq. 22 for this episode), ``edge_recall``, ``path_length`` (m), ``move_success_rate``
-        (successful / attempted moves, 1.0 when no move was attempted), ``return`` (Σ r_t)."""
-        from sb3_essgg.metrics import steps_for_score_1
-
+        """Per-episode figures: ``node_recall`` (eq. 20), ``steps``, ``edge_recall``,
+        ``path_length`` (m), ``move_success_rate`` (successful / attempted moves, 1.0 when no
+        move was attempted), ``return`` (Σ r_t). Steps-for-Score-1 (eq. 22) is defined on the
+        means over episodes: :func:`sb3_essgg.metrics.aggregate` computes it."""
         st = self.state
         return {
             "node_recall": st.node_recall,
             "steps": float(st.t),
-            "steps_for_score_1": steps_for_score_1(st.t, st.node_recall),
             "edge_recall": st.edge_recall,
             **self._motion_stats(),
             "return": self._return,

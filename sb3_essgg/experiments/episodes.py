@@ -1,7 +1,7 @@
 """Per-episode result tables of an experiment: one CSV row per evaluation episode.
 
 Columns: ``episode`` (index within the evaluation), ``scene``, the env's
-``episode_metrics`` (``node_recall``, ``steps``, ``steps_for_score_1``, ``edge_recall``,
+``episode_metrics`` (``node_recall``, ``steps``, ``edge_recall``,
 ``path_length``, ``move_success_rate``, ``return``) and ``r0 … rT``, the Node Recall after
 k = 0 … T steps (T = the evaluation's step cap; an episode that ended earlier keeps its final
 recall). Files are written atomically, so a table that exists is complete.
@@ -19,8 +19,7 @@ import pandas as pd
 
 from sb3_essgg.io import atomic_open
 
-METRICS = ("node_recall", "steps", "steps_for_score_1", "edge_recall", "path_length",
-           "move_success_rate", "return")
+METRICS = ("node_recall", "steps", "edge_recall", "path_length", "move_success_rate", "return")
 
 
 def recall_columns(max_steps: int) -> list[str]:
