@@ -132,7 +132,7 @@ def test_a2c_training_replay_equals_rollout(sequence_model: str) -> None:
 def test_reinforce_training_replay_equals_rollout(sequence_model: str) -> None:
     model = REINFORCE("SequencePolicy", essgg_env(), n_episodes=4, seed=3,
                       policy_kwargs=tiny(sequence_model, critic=False))
-    _, callback = model._setup_learn(8, None, reset_num_timesteps=True)
+    _, callback = model._setup_learn(10_000, None, reset_num_timesteps=True)
     # Two rollouts without an update: the second batch holds episodes begun in the first.
     model.collect_rollouts(model.env, callback, model.rollout_buffer, 0)
     model.collect_rollouts(model.env, callback, model.rollout_buffer, 0)
@@ -170,7 +170,9 @@ def test_reinforce_batches_complete_episodes_and_normalises_returns() -> None:
                       policy_kwargs=tiny("none", critic=False))
     record = Record()
     record.open, record.ended = [[], []], []
-    model.learn(1, callback=record)  # one rollout + one update
+    _, callback = model._setup_learn(10_000, record)  # budget far away: one whole batch
+    model.collect_rollouts(model.env, callback, model.rollout_buffer, 0)
+    model.train()
     batch = model.rollout_buffer.batch()
     # Exactly the episodes that ended during the rollout, each whole, step 0 first, in order.
     assert 3 <= len(record.ended) <= 4  # stopped on the step the 3rd ended (≤ 2 per step)
@@ -386,3 +388,22 @@ def test_zoo_trains_logs_and_evaluates(algo, sequence_model, algo_kwargs, tmp_pa
     results = evaluate.main(["--algo", algo, "-f", str(tmp_path / "logs"), "--scenes",
                              "FloorPlan14", "--episodes", "2", "--max-steps", "5"])
     assert results["every_step"][algo]["summary"]["overall"]["episodes"] == 2
+
+
+def test_short_runs_log_by_steps_and_reinforce_stops_at_its_budget(tmp_path):
+    """A 400-step RecurrentA2C run (10 rollouts of 40) still writes its scalars; REINFORCE's
+    last batch ends at the step budget instead of running past it."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    a2c = RecurrentA2C("SequencePolicy", essgg_env(1), n_steps=40, seed=0,
+                       policy_kwargs=tiny("lstm"), tensorboard_log=str(tmp_path / "tb"))
+    a2c.learn(400)
+    events = EventAccumulator(str(next((tmp_path / "tb").rglob("events.out.tfevents.*")).parent))
+    events.Reload()
+    steps = [e.step for e in events.Scalars("train/policy_loss")]
+    assert steps == [400], steps  # auto interval: round(1000 / 40) = 25 rollouts, + the end
+    reinforce = REINFORCE("SequencePolicy", essgg_env(2), n_episodes=50, seed=0,
+                          policy_kwargs=tiny("lstm", critic=False))
+    reinforce.learn(30)
+    assert 30 <= reinforce.num_timesteps <= 31  # one step of 2 envs may cross the budget
+    assert reinforce._n_updates == 1  # trained on the episodes completed within the budget

@@ -184,7 +184,7 @@ def test_episode_buffer_is_an_sb3_buffer() -> None:
     assert issubclass(EpisodeBuffer, BaseBuffer)
     model = REINFORCE("SequencePolicy", cue_env(), n_episodes=3, seed=0,
                       policy_kwargs=tiny("none", False, 8, critic=False))
-    _, callback = model._setup_learn(1, None)
+    _, callback = model._setup_learn(10_000, None)  # budget far away: a whole batch
     buf = model.rollout_buffer
     assert buf.size() == 0 and not buf.full and buf.device == get_device("auto")
     model.collect_rollouts(model.env, callback, buf, 0)

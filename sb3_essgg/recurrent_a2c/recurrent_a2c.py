@@ -188,7 +188,7 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         self.logger.record("train/grad_norm", grad_norm)
 
     def learn(self: SelfRecurrentA2C, total_timesteps: int, callback: MaybeCallback = None,
-              log_interval: int = 100, tb_log_name: str = "RecurrentA2C",
+              log_interval: int | None = 0, tb_log_name: str = "RecurrentA2C",
               reset_num_timesteps: bool = True, progress_bar: bool = False
               ) -> SelfRecurrentA2C:
         return super().learn(total_timesteps=total_timesteps, callback=callback,

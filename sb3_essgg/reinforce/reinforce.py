@@ -109,7 +109,9 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
         rollout_buffer.reset()
         callback.on_rollout_start()
         state = self._last_seq_state
-        while not rollout_buffer.full:  # n_episodes complete
+        # n_episodes complete, or the training budget spent: the last batch then holds the
+        # episodes completed so far (the progress bar does not run past the total).
+        while not rollout_buffer.full and self.num_timesteps < self._total_timesteps:
             actions, _, log_probs, entropy, state = self._act(state)
             actions_np = actions.cpu().numpy()
             new_obs, rewards, dones, infos = env.step(actions_np)
@@ -134,7 +136,10 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
         return log_prob, entropy
 
     def train(self) -> None:
-        """One gradient step on the batch of complete episodes (dropout on)."""
+        """One gradient step on the batch of complete episodes (dropout on); none when the
+        budget ran out before an episode completed."""
+        if not self.rollout_buffer.complete:
+            return
         self.policy.set_training_mode(True)
         self._update_learning_rate(self.policy.optimizer)
         batch = self.rollout_buffer.batch()
@@ -156,7 +161,7 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
         self.logger.record("train/return_mean", float(np.mean(batch.episode_returns)))
 
     def learn(self: SelfREINFORCE, total_timesteps: int, callback: MaybeCallback = None,
-              log_interval: int = 1, tb_log_name: str = "REINFORCE",
+              log_interval: int | None = 1, tb_log_name: str = "REINFORCE",
               reset_num_timesteps: bool = True, progress_bar: bool = False) -> SelfREINFORCE:
         return super().learn(total_timesteps=total_timesteps, callback=callback,
                              log_interval=log_interval, tb_log_name=tb_log_name,

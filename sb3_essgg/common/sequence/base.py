@@ -102,7 +102,29 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
                 self._recall_buffer.append(float(metrics["node_recall"]))
                 self._steps_buffer.append(float(metrics["steps"]))
 
+    #: ``learn(log_interval=0)``: dump the logs about every this many env steps.
+    LOG_EVERY_STEPS = 1000
+
+    def learn(self, total_timesteps: int, callback: Any = None, log_interval: int | None = 0,
+              tb_log_name: str = "run", reset_num_timesteps: bool = True,
+              progress_bar: bool = False) -> Any:
+        """SB3's ``learn``; ``log_interval=0`` dumps about every :attr:`LOG_EVERY_STEPS` env
+        steps (not every 100 rollouts, which a short run never reaches), and whatever was
+        recorded since the last dump is dumped at the end, so every run writes its scalars."""
+        if log_interval == 0:
+            per_iteration = self.n_steps * self.n_envs
+            log_interval = max(1, round(self.LOG_EVERY_STEPS / per_iteration))
+        self._dumped_at = -1
+        super().learn(total_timesteps=total_timesteps, callback=callback,
+                      log_interval=log_interval, tb_log_name=tb_log_name,
+                      reset_num_timesteps=reset_num_timesteps, progress_bar=progress_bar)
+        if log_interval is not None and self._dumped_at != self.num_timesteps \
+                and self._n_updates > 0:
+            self.dump_logs(self._n_updates)
+        return self
+
     def dump_logs(self, iteration: int = 0) -> None:
+        self._dumped_at = self.num_timesteps
         if self._recall_buffer:
             self.logger.record("rollout/node_recall_mean", safe_mean(self._recall_buffer))
             self.logger.record("rollout/steps_mean", safe_mean(self._steps_buffer))
