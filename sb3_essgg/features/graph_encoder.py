@@ -10,8 +10,8 @@ from __future__ import annotations
 
 import torch
 from torch import nn
-from torch_geometric.nn import AttentionalAggregation
 
+from sb3_essgg.features._pyg import AttentionalAggregation
 from sb3_essgg.features.hgt import FastHGTConv
 from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES
 

@@ -23,8 +23,8 @@ import math
 
 import torch
 from torch import Tensor
-from torch_geometric.nn import HGTConv
-from torch_geometric.utils import scatter, softmax
+
+from sb3_essgg.features._pyg import HGTConv, scatter, softmax
 
 
 class FastHGTConv(HGTConv):
