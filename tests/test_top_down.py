@@ -31,22 +31,22 @@ def centroid(mask: np.ndarray) -> tuple[float, float]:
 
 
 def test_image_size_and_dtype():
-    img = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ)
+    img = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, legend=False)
     # Floor (6 m) + 2 x 0.5 m margin = 7 m at 80 px/m.
     assert img.dtype == np.uint8 and img.ndim == 3 and img.shape[2] == 3
     assert img.shape[:2] == (7 * 80 + 1, 7 * 80 + 1)
-    small = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, pixels_per_metre=20)
+    small = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, pixels_per_metre=20, legend=False)
     assert small.shape[:2] == (7 * 20 + 1, 7 * 20 + 1)
 
 
 def test_large_extent_is_capped():
     far = np.array([[0.0, 0.0, 0.0], [500.0, 0.0, 0.0]])
-    img = top_down(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), far, [])
+    img = top_down(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), far, [], legend=False)
     assert max(img.shape[:2]) <= td.MAX_SIDE + 1
 
 
 def test_orientation_x_right_z_up_and_seen_colours():
-    img = top_down(BMIN, BMAX, TIDS, CELLS, [], seen=np.array([False, True, False]))
+    img = top_down(BMIN, BMAX, TIDS, CELLS, [], seen=np.array([False, True, False]), legend=False)
     seen_x, seen_row = centroid(colour_mask(img, td._SEEN_FILL))  # object at +x, seen
     unseen_x, unseen_row = centroid(colour_mask(img, td._UNSEEN_FILL))  # object at +z, unseen
     h, w = img.shape[:2]
@@ -55,7 +55,7 @@ def test_orientation_x_right_z_up_and_seen_colours():
 
 
 def test_huge_footprint_is_outlined_not_filled():
-    img = top_down(BMIN, BMAX, TIDS, CELLS, [])
+    img = top_down(BMIN, BMAX, TIDS, CELLS, [], legend=False)
     fill = colour_mask(img, td._UNSEEN_FILL)
     # Only the two small 0.6 m x 0.6 m objects are filled (about 48 x 48 px each).
     assert fill.sum() < 2 * 50 * 50
@@ -65,8 +65,8 @@ def test_huge_footprint_is_outlined_not_filled():
 
 
 def test_trajectory_markers_change_pixels():
-    empty = top_down(BMIN, BMAX, TIDS, CELLS, [])
-    img = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ)
+    empty = top_down(BMIN, BMAX, TIDS, CELLS, [], legend=False)
+    img = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, legend=False)
     assert not np.array_equal(empty, img)
     start_x, start_row = centroid(colour_mask(img, td._START))
     end_x, end_row = centroid(colour_mask(img, td._END))
@@ -78,13 +78,13 @@ def test_trajectory_markers_change_pixels():
 
 
 def test_single_pose_trajectory():
-    img = top_down(BMIN, BMAX, TIDS, CELLS, [(0.0, 0.0, 45.0)])
+    img = top_down(BMIN, BMAX, TIDS, CELLS, [(0.0, 0.0, 45.0)], legend=False)
     assert colour_mask(img, td._END).any()  # end marker drawn over the start marker
 
 
 def test_title_adds_banner():
-    plain = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ)
-    titled = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, title="FloorPlan1 episode 3")
+    plain = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, legend=False)
+    titled = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, title="FloorPlan1 episode 3", legend=False)
     assert titled.shape[0] > plain.shape[0] and titled.shape[1] == plain.shape[1]
     banner = titled[: titled.shape[0] - plain.shape[0]]
     assert (banner.min(axis=-1) < 128).any()  # text was drawn
@@ -93,7 +93,7 @@ def test_title_adds_banner():
 
 def test_writes_png_atomically(tmp_path):
     out = tmp_path / "sub" / "episode.png"
-    img = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, path=out)
+    img = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, path=out, legend=False)
     back = cv2.imread(str(out), cv2.IMREAD_COLOR)
     assert back is not None
     assert np.array_equal(back[..., ::-1], img)  # PNG is lossless; file is BGR
@@ -109,13 +109,27 @@ def test_failed_replace_keeps_old_file(tmp_path, monkeypatch):
 
     monkeypatch.setattr(td.os, "replace", boom)
     with pytest.raises(OSError):
-        top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, path=out)
+        top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, path=out, legend=False)
     assert out.read_bytes() == b"old"
     assert os.listdir(tmp_path) == ["episode.png"]
 
 
 def test_empty_inputs_and_bad_seen():
-    img = top_down(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), np.zeros((0, 2)), [])
+    img = top_down(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), np.zeros((0, 2)), [], legend=False)
     assert img.ndim == 3 and img.shape[0] > 0 and img.shape[1] > 0
     with pytest.raises(ValueError):
-        top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, seen=np.array([True]))
+        top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, seen=np.array([True]), legend=False)
+
+
+def test_legend_scale_bar_and_recall_panel():
+    plain = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, legend=False)
+    full = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ)
+    with_recall = top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, recalls=[0.1, 0.4, 0.5, 0.9])
+    assert full.shape[0] > plain.shape[0] and full.shape[1] == plain.shape[1]
+    np.testing.assert_array_equal(full[: plain.shape[0]], plain)  # the map is unchanged
+    panel = full[plain.shape[0]:]
+    assert (panel != 255).any(axis=2).mean() > 0.02  # symbols, text and the 1 m bar
+    assert with_recall.shape[0] > full.shape[0]
+    curve = with_recall[full.shape[0]:]
+    green = (curve[..., 1] > 100) & (curve[..., 0] < 80) & (curve[..., 2] < 80)
+    assert green.sum() > 20  # the recall polyline is drawn

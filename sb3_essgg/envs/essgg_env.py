@@ -133,8 +133,7 @@ class ESSGGEnv(gym.Env):
 
     ## Version History
 
-    * v0: the thesis environment on the 13 recorded kitchens (scene format 1); ``observe_rgb``
-      defaults to False since the codebase-shape release (it was True).
+    * v0: the thesis env on the 13 recorded kitchens; ``observe_rgb`` now defaults to False.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -234,6 +233,7 @@ class ESSGGEnv(gym.Env):
         self._moves_tried = self._moves_ok = 0
         self._return = 0.0
         self.trajectory: list[tuple[float, float, int]] = [self.scene.pose(pose_index)]
+        self.recalls: list[float] = [self.state.node_recall]  # after 0, 1, … steps
         return self._observation(), self._info(move_success=True)
 
     def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
@@ -253,6 +253,7 @@ class ESSGGEnv(gym.Env):
         self._return += reward
         self._last_action = encode_action(move, rotate)
         self.trajectory.append(self.scene.pose(self._pose_index))
+        self.recalls.append(self.state.node_recall)
         terminated = move == 0 and rotate == 0
         truncated = not terminated and self.state.t >= self.max_steps
         self._done = terminated or truncated
@@ -289,13 +290,15 @@ class ESSGGEnv(gym.Env):
 
     def top_down(self, path: str | os.PathLike | None = None, title: str | None = None
                  ) -> np.ndarray:
-        """Floor plan with objects (seen in green) and this episode's path; PNG if ``path``."""
+        """Floor plan with objects (seen in green), this episode's path, a legend, a 1 m scale
+        bar and the Node Recall after each step; PNG if ``path``."""
         from sb3_essgg.scenes.drawing.top_down import top_down
 
-        scene = self.scene
+        scene, st = self.scene, self.state
+        title = title or f"{scene.name}  {st.t} steps  Node Recall {st.node_recall:.2f}"
         return top_down(scene.aabb_min, scene.aabb_max, scene.object_types, scene.grid_xz,
-                        self.trajectory, seen=self.state.seen_mask(), path=path,
-                        title=title or f"{scene.name}  recall {self.state.node_recall:.2f}")
+                        self.trajectory, seen=st.seen_mask(), path=path, title=title,
+                        recalls=self.recalls)
 
     # -- internals ----------------------------------------------------------------------------
     def _draw_scene(self) -> Scene:

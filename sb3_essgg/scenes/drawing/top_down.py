@@ -3,7 +3,8 @@
 World x runs to the image's right and world z up the image (rows are flipped). Layers, bottom
 to top: the agent's reachable grid as light cells, object footprints (x-z rectangles of their
 AABBs; green when seen, grey otherwise, larger ones first so small objects stay visible), then
-the trajectory as a polyline with a heading arrow per pose and start/end markers.
+the trajectory as a polyline with a heading arrow per pose and start/end markers. Below the map
+a panel holds the legend, a 1 m scale bar and, when given, the Node Recall after each step.
 
 A footprint covering more than half of the image extent (e.g. the "Floor" object, which spans
 most of the room) is drawn as an outline only, since filling it would hide everything below it.
@@ -136,6 +137,45 @@ def _with_banner(img: np.ndarray, title: str) -> np.ndarray:
     return np.concatenate([banner, img], axis=0)
 
 
+def _legend_panel(width: int, frame: _MapFrame, recalls: Sequence[float] | None
+                  ) -> np.ndarray:
+    """(H, width, 3) panel under the map: the symbols, a 1 m scale bar and, with ``recalls``
+    (Node Recall after 0 … T steps), a small plot of recall per step."""
+    font, small = cv2.FONT_HERSHEY_SIMPLEX, 0.42
+    panel = np.full((58 if recalls is None else 118, width, 3), _BACKGROUND, dtype=np.uint8)
+    x = 8
+    items = [("start", _START, "circle"), ("end", _END, "square"), ("path", _PATH, "line"),
+             ("seen", _SEEN_FILL, "box"), ("not seen", _UNSEEN_FILL, "box"),
+             ("reachable", _CELL, "box")]
+    for text, colour, kind in items:
+        if kind == "circle":
+            cv2.circle(panel, (x + 6, 14), 5, colour, -1, cv2.LINE_AA)
+        elif kind == "square":
+            cv2.rectangle(panel, (x + 1, 9), (x + 11, 19), colour, -1)
+        elif kind == "line":
+            cv2.line(panel, (x, 14), (x + 12, 14), colour, 2, cv2.LINE_AA)
+        else:
+            cv2.rectangle(panel, (x, 8), (x + 12, 20), colour, -1)
+        cv2.putText(panel, text, (x + 16, 19), font, small, _TEXT, 1, cv2.LINE_AA)
+        x += 24 + cv2.getTextSize(text, font, small, 1)[0][0]
+    metre = int(round(frame.ppm))  # scale bar: 1 m
+    cv2.line(panel, (8, 40), (8 + metre, 40), _TEXT, 2)
+    for end in (8, 8 + metre):
+        cv2.line(panel, (end, 35), (end, 45), _TEXT, 1)
+    cv2.putText(panel, "1 m", (14 + metre, 45), font, small, _TEXT, 1, cv2.LINE_AA)
+    if recalls is not None and len(recalls):
+        r = np.clip(np.asarray(recalls, dtype=np.float64), 0.0, 1.0)
+        x0, x1, y0, y1 = 40, width - 12, 110, 62  # plot box: bottom y0, top y1
+        cv2.rectangle(panel, (x0, y1), (x1, y0), (200, 200, 200), 1)
+        xs = x0 + np.arange(len(r)) * (x1 - x0) / max(1, len(r) - 1)
+        pts = np.stack([xs, y0 - r * (y0 - y1)], axis=1).round().astype(np.int32)
+        cv2.polylines(panel, [pts.reshape(-1, 1, 2)], False, _SEEN_EDGE, 2, cv2.LINE_AA)
+        cv2.putText(panel, "recall", (2, 80), font, 0.36, _TEXT, 1, cv2.LINE_AA)
+        cv2.putText(panel, f"1.0 / step {len(r) - 1}", (x0 + 4, y1 + 12), font, 0.36, _TEXT,
+                    1, cv2.LINE_AA)
+    return panel
+
+
 def top_down(
     box_min: np.ndarray,
     box_max: np.ndarray,
@@ -146,6 +186,8 @@ def top_down(
     path: str | os.PathLike | None = None,
     title: str | None = None,
     pixels_per_metre: int = 80,
+    recalls: Sequence[float] | None = None,
+    legend: bool = True,
 ) -> np.ndarray:
     """Draw an episode from above.
 
@@ -159,9 +201,12 @@ def top_down(
             in the same directory, then ``os.replace``); parent directories are created.
         title: optional text drawn in a banner above the map.
         pixels_per_metre: map scale; lowered automatically so no side exceeds ``MAX_SIDE``.
+        recalls: optional Node Recall after 0 … T steps, plotted under the map.
+        legend: draw the panel under the map (False: the map alone).
 
     Returns:
-        (H,W,3) uint8 RGB image (H includes the title banner if any).
+        (H,W,3) uint8 RGB image: the title banner (if any), the map, and a panel with the
+        legend, a 1 m scale bar and (with ``recalls``) the recall per step.
     """
     bmin = np.asarray(box_min, dtype=np.float64).reshape(-1, 3)
     bmax = np.asarray(box_max, dtype=np.float64).reshape(-1, 3)
@@ -180,6 +225,8 @@ def top_down(
     _draw_cells(img, frame, cells)
     _draw_footprints(img, frame, bmin, bmax, seen_arr)
     _draw_trajectory(img, frame, poses)
+    if legend:
+        img = np.concatenate([img, _legend_panel(width, frame, recalls)], axis=0)
     if title:
         img = _with_banner(img, title)
     if path is not None:
