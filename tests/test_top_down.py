@@ -115,7 +115,8 @@ def test_failed_replace_keeps_old_file(tmp_path, monkeypatch):
 
 
 def test_empty_inputs_and_bad_seen():
-    img = top_down(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), np.zeros((0, 2)), [], legend=False)
+    img = top_down(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0, int), np.zeros((0, 2)), [],
+                   legend=False)
     assert img.ndim == 3 and img.shape[0] > 0 and img.shape[1] > 0
     with pytest.raises(ValueError):
         top_down(BMIN, BMAX, TIDS, CELLS, TRAJ, seen=np.array([True]), legend=False)
