@@ -31,8 +31,9 @@ from tqdm import tqdm
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_mean_length
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
+from sb3_essgg.experiments.plots import mean_and_ci
 from sb3_essgg.io import atomic_open, atomic_write_json
-from sb3_essgg.metrics import aggregate, recall_curve
+from sb3_essgg.metrics import aggregate, recall_curves
 
 
 def run_episodes(env: gym.Env, agent: Any, n_episodes: int, seed: int | None = None,
@@ -91,8 +92,10 @@ def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mo
         print(f"{name:<12} {m['node_recall_mean']:>8.3f} ± {m['node_recall_std']:<5.3f} "
               f"{m['steps_mean']:>8.2f} ± {m['steps_std']:<5.2f} "
               f"{m['steps_for_score_1']:>15.2f}")
-    curve = recall_curve([r["recalls"] for r in records], args.max_steps)
-    return {"agent": label, "summary": summary, "recall_curve": curve.tolist()}
+    curves = recall_curves([r["recalls"] for r in records], args.max_steps)
+    mean, half = mean_and_ci(curves)
+    return {"agent": label, "summary": summary, "recall_curve": mean.tolist(),
+            "recall_curve_ci95": half.tolist(), "_curves": curves}
 
 
 def _compare_random(args: argparse.Namespace, mode: str, overrides: dict[str, Any],
@@ -116,6 +119,13 @@ def _compare_random(args: argparse.Namespace, mode: str, overrides: dict[str, An
 
 
 def _write_outputs(out: Path, results: dict[str, Any]) -> None:
+    """metrics.json, metrics.csv and per rule recall_after_k_<rule>.png (every agent ± CI)."""
+    from sb3_essgg.experiments.plots import recall_after_k
+
+    for mode, by_agent in results.items():
+        recall_after_k({label: r.pop("_curves") for label, r in by_agent.items()},
+                       f"Node Recall after k steps, visibility_update={mode}",
+                       out / f"recall_after_k_{mode}.png")
     atomic_write_json(out / "metrics.json", results)
     rows = [{"agent": r["agent"], "visibility_update": mode, "scene": name, **m}
             for mode, by_agent in results.items() for r in by_agent.values()
@@ -203,6 +213,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                       f"{m['steps_for_score_1']:>7.2f}")
     if args.out:
         _write_outputs(args.out, results)
+    for by_agent in results.values():
+        for r in by_agent.values():
+            r.pop("_curves", None)
     return results
 
 

@@ -40,7 +40,13 @@ def steps_for_score_1(mean_steps_: float, recall: float, eps: float = EPSILON) -
 
 
 def recall_curve(recalls: Sequence[Sequence[float]], max_steps: int) -> np.ndarray:
-    """Mean Node Recall after k = 0 … max_steps steps, (max_steps + 1,) float64.
+    """Mean Node Recall after k = 0 … max_steps steps, (max_steps + 1,) float64: the mean of
+    :func:`recall_curves`."""
+    return recall_curves(recalls, max_steps).mean(axis=0)
+
+
+def recall_curves(recalls: Sequence[Sequence[float]], max_steps: int) -> np.ndarray:
+    """Per-episode Node Recall after k = 0 … max_steps steps, (episodes, max_steps + 1).
 
     Args:
         recalls: per episode, the Node Recall after 0, 1, …, T steps (T ≤ max_steps; index 0 is
@@ -55,7 +61,7 @@ def recall_curve(recalls: Sequence[Sequence[float]], max_steps: int) -> np.ndarr
             raise ValueError(f"episode {i}: {r.size} recall values, expected 1 … {max_steps + 1}")
         out[i, : r.size] = r
         out[i, r.size:] = r[-1]
-    return out.mean(axis=0)
+    return out
 
 
 def aggregate(episodes: Sequence[Mapping[str, float]]) -> dict[str, float]:
@@ -72,3 +78,12 @@ def aggregate(episodes: Sequence[Mapping[str, float]]) -> dict[str, float]:
         out[f"{key}_std"] = float(vals.std())
     out["steps_for_score_1"] = steps_for_score_1(out["steps_mean"], out["node_recall_mean"])
     return out
+
+
+def mean_and_ci(curves: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(episodes, K) per-episode curves → (mean (K,), 95 % CI half-width of the mean (K,))."""
+    curves = np.asarray(curves, dtype=np.float64)
+    mean = curves.mean(axis=0)
+    if len(curves) < 2:
+        return mean, np.zeros_like(mean)
+    return mean, 1.96 * curves.std(axis=0, ddof=1) / np.sqrt(len(curves))

@@ -92,3 +92,18 @@ def test_spin_exploits_every_step_mode_only():
         agent = SpinThenRandomWalkAgent(spin_steps=40, seed=0)
         res[mode] = np.mean([r["node_recall"] for r in run_episodes(env, agent, 10, seed=3)])
     assert res["every_step"] > res["once_per_pose"]
+
+
+def test_evaluate_writes_the_recall_after_k_picture_with_ci(tmp_path):
+    from sb3_essgg import evaluate
+
+    results = evaluate.main(["--agent", "spin", "--scenes", "FloorPlan15", "--episodes", "4",
+                             "--compare-random", "--out", str(tmp_path), "--plots", "1"])
+    r = results["every_step"]["spin"]
+    assert len(r["recall_curve"]) == len(r["recall_curve_ci95"]) == 41
+    assert all(h >= 0 for h in r["recall_curve_ci95"]) and max(r["recall_curve_ci95"]) > 0
+    assert "_curves" not in r  # per-episode matrices are not returned or saved
+    png = tmp_path / "recall_after_k_every_step.png"
+    assert png.is_file() and png.stat().st_size > 10_000
+    assert sorted(p.name for p in (tmp_path / "spin_every_step").iterdir()) == [
+        "episode0_FloorPlan15.png"]

@@ -38,6 +38,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from sb3_essgg.experiments.episodes import curve, read_table, write_table  # noqa: E402
+from sb3_essgg.experiments.plots import recall_after_k, save_figure  # noqa: E402
 from sb3_essgg.experiments.runs import train_log  # noqa: E402
 from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
 from sb3_essgg.io import atomic_open, atomic_write_text  # noqa: E402
@@ -156,13 +157,6 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def _savefig(fig: plt.Figure, path: Path) -> str:
-    with atomic_open(path, "wb") as fh:
-        fig.savefig(fh, format="png", dpi=110, bbox_inches="tight")
-    plt.close(fig)
-    return path.name
-
-
 def plot_recall_after_k(out: Path, report: Path) -> list[str]:
     """One figure per split × rule: recall after k steps of every agent and baseline."""
     curves: dict[tuple[str, str], dict[str, list[np.ndarray]]] = {}
@@ -179,23 +173,10 @@ def plot_recall_after_k(out: Path, report: Path) -> list[str]:
             split, who = path.stem.split("_", 1)
             curves.setdefault((split, rule), {}).setdefault(BASELINE_LABELS[who], []).append(
                 curve(read_table(path)))
-    names = []
-    for (split, rule), by_label in curves.items():
-        fig, ax = plt.subplots(figsize=(9, 4.5))
-        for name, mats in sorted(by_label.items()):
-            m = np.concatenate(mats)  # episodes of all seeds × (k + 1)
-            mean = m.mean(axis=0)
-            half = 1.96 * m.std(axis=0, ddof=1) / np.sqrt(len(m)) if len(m) > 1 else 0 * mean
-            k = np.arange(len(mean))
-            style = "-" if "(" not in name else ":"
-            ax.plot(k, mean, style, label=name)
-            ax.fill_between(k, mean - half, mean + half, alpha=0.08)
-        ax.set(xlabel="steps k", ylabel="Node Recall after k steps",
-               title=f"{split} kitchens, visibility_update={rule}", ylim=(0, 1.02))
-        ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
-        ax.grid(alpha=0.3)
-        names.append(_savefig(fig, report / f"recall_after_k_{split}_{rule}.png"))
-    return names
+    return [recall_after_k({k: np.concatenate(v) for k, v in by_label.items()},
+                           f"{split} kitchens, visibility_update={rule}",
+                           report / f"recall_after_k_{split}_{rule}.png")
+            for (split, rule), by_label in curves.items()]
 
 
 def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
@@ -227,7 +208,7 @@ def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
         axes[0].legend(fontsize=8)
         fig.suptitle(f"training (rolling mean over ≤ {smooth} episodes, ± SE over seeds), "
                      f"visibility_update={rule}")
-        names.append(_savefig(fig, report / f"training_{rule}.png"))
+        names.append(save_figure(fig, report / f"training_{rule}.png"))
     return names
 
 
@@ -256,7 +237,7 @@ def plot_entropy(out: Path, report: Path) -> list[str]:
     ax.set(xlabel="env steps", ylabel="policy entropy (nats)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    return [_savefig(fig, report / "entropy.png")]
+    return [save_figure(fig, report / "entropy.png")]
 
 
 def write_report(out: Path) -> Path:

@@ -1,0 +1,41 @@
+"""Figures shared by the evaluation CLI and the experiment report (matplotlib, Agg)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from sb3_essgg.io import atomic_open  # noqa: E402
+from sb3_essgg.metrics import mean_and_ci  # noqa: E402
+
+
+def save_figure(fig: plt.Figure, path: Path) -> str:
+    """Write ``fig`` as PNG atomically, close it; returns the file name."""
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return Path(path).name
+
+
+def recall_after_k(curves: dict[str, np.ndarray], title: str, path: Path) -> str:
+    """Node Recall after k = 0 … K steps, one line per label with its 95 % CI band.
+
+    :param curves: label → (episodes, K + 1) per-episode recall curves (an episode that ended
+        earlier keeps its final recall). Labels with "(" in them (baselines tied to an agent)
+        are dotted.
+    """
+    fig, ax = plt.subplots(figsize=(9, 4.5))
+    for label, mat in sorted(curves.items()):
+        mean, half = mean_and_ci(mat)
+        k = np.arange(len(mean))
+        ax.plot(k, mean, ":" if "(" in label else "-", label=f"{label} (n={len(mat)})")
+        ax.fill_between(k, mean - half, mean + half, alpha=0.1)
+    ax.set(xlabel="steps k", ylabel="Node Recall after k steps", title=title, ylim=(0, 1.02))
+    ax.legend(fontsize=7, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    ax.grid(alpha=0.3)
+    return save_figure(fig, path)
