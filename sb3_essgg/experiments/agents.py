@@ -20,6 +20,8 @@ name                   zoo algorithm    sequence model
 from __future__ import annotations
 
 import copy
+import functools
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -28,18 +30,25 @@ from sb3_essgg.zoo.thesis import thesis_hyperparams
 
 @dataclass(frozen=True)
 class AgentSpec:
-    """One named learned agent: its zoo algorithm and how its block is built."""
+    """One named learned agent: its zoo algorithm and the function building its zoo block
+    from the vision mode (``block(vision) -> dict``)."""
 
     name: str
     algo: str
-    sequence_model: str
+    block: Callable[[str], dict[str, Any]]
+
+
+def _thesis(algo: str, sequence_model: str) -> Callable[[str], dict[str, Any]]:
+    return functools.partial(thesis_hyperparams, algo, sequence_model)
 
 
 AGENTS: dict[str, AgentSpec] = {
-    "a2c_lstm": AgentSpec("a2c_lstm", "recurrent_a2c", "lstm"),
-    "a2c_transformer": AgentSpec("a2c_transformer", "recurrent_a2c", "transformer"),
-    "reinforce_lstm": AgentSpec("reinforce_lstm", "reinforce", "lstm"),
-    "reinforce_transformer": AgentSpec("reinforce_transformer", "reinforce", "transformer"),
+    "a2c_lstm": AgentSpec("a2c_lstm", "recurrent_a2c", _thesis("recurrent_a2c", "lstm")),
+    "a2c_transformer": AgentSpec("a2c_transformer", "recurrent_a2c",
+                                 _thesis("recurrent_a2c", "transformer")),
+    "reinforce_lstm": AgentSpec("reinforce_lstm", "reinforce", _thesis("reinforce", "lstm")),
+    "reinforce_transformer": AgentSpec("reinforce_transformer", "reinforce",
+                                       _thesis("reinforce", "transformer")),
 }
 
 
@@ -66,13 +75,13 @@ def agent_hyperparams(name: str, vision: str = "cached",
     """The zoo block for ``ESSGG-v0`` of agent ``name``.
 
     :param name: a key of :data:`AGENTS`.
-    :param vision: the extractor's image stream (``"cached"``, ``"none"``, ``"finetune"``).
+    :param vision: the extractor's image stream (``"cached"``, ``"none"``, ``"finetune"``);
+        agents without an image stream ignore it.
     :param overrides: nested dict merged into the block, e.g. ``{"env_kwargs":
         {"visibility_update": "once_per_position"}, "policy_kwargs": {"hidden_dim": 64}}``.
     """
     spec = agent_spec(name)
-    block = _merge(thesis_hyperparams(spec.algo, spec.sequence_model, vision=vision),
-                   overrides or {})
+    block = _merge(spec.block(vision), overrides or {})
     if spec.algo == "reinforce":  # actor-only policy: an override's critic head does not apply
         block["policy_kwargs"].get("net_arch", {}).pop("vf", None)
     return block
