@@ -1,0 +1,232 @@
+"""An egocentric top-down memory map of what the agent has observed, for small exploring policies.
+
+:class:`ExplorerObservation` wraps ``ESSGG-v0`` (use it as the rl-zoo ``env_wrapper``) and
+replaces its padded-graph observation by two arrays built **only from the agent's own
+observations**: its pose (``obs["pose"]``), whether its last move succeeded
+(``info["move_success"]``), the action it took and its GSSG (``obs["gssg_*"]``: the objects it
+has seen, at their observed positions, with their aggregated visibility V). Nothing is read from
+the scene's hidden data (reachable grid, visibility tables, object list); a test checks that the
+map is unchanged when those are withheld.
+
+The map is kept allocentric on the 0.25 m grid (cell = ``round(x / 0.25), round(z / 0.25)``)
+and cut out around the agent, rotated so that "ahead" is up (row 0) and "right" is the last
+column. The agent stands on the centre cell ``(R, R)``.
+
+Observation ``Dict``:
+
+* ``map`` — float32 (C, S, S), S = 2R + 1, values in [0, 1]; channels (:data:`MAP_CHANNELS`):
+
+  0. ``visited`` — the agent has stood on the cell;
+  1–4. ``looked_ahead``, ``looked_right``, ``looked_back``, ``looked_left`` — it has stood
+     there facing that direction (relative to its heading now);
+  5. ``blocked`` — a move onto the cell failed (the pose stayed the same);
+  6. ``in_view`` — how often the cell lay in a view cone (90° FOV, ``view_depth`` cells),
+     min(count, 4) / 4; a proxy for "looked at" that needs only the pose;
+  7. ``seen_objects`` — GSSG objects with V ≥ 0.8 at the cell, min(count, 3) / 3;
+  8. ``underseen_objects`` — GSSG objects with V < 0.8, Σ (1 − V / 0.8) clipped to 1.
+
+* ``scalars`` — float32 (K,), K = 6 + 16 (:data:`SCALARS`): t / max_steps, GSSG nodes / 100,
+  fraction of GSSG nodes seen, GSSG nodes under-seen / 20, last move succeeded, current pose
+  visited before, then the last action one-hot (16 = 15 actions + START).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from sb3_essgg.envs.motion import AHEAD, MOVE_OFFSET
+
+MAP_CHANNELS = ("visited", "looked_ahead", "looked_right", "looked_back", "looked_left",
+                "blocked", "in_view", "seen_objects", "underseen_objects")
+SCALARS = ("t_frac", "gssg_nodes", "seen_frac", "underseen", "move_ok", "pose_revisit")
+N_LAST_ACTIONS = 16
+#: Half-size of the allocentric memory in cells (covers ±16 m from the start: every kitchen).
+WORLD_RADIUS = 64
+SEEN = 0.8
+_IN_VIEW_CAP, _SEEN_CAP = 4.0, 3.0
+
+
+def _heading_of(pose: np.ndarray) -> int:
+    """Heading index 0–3 from ``pose = (x, z, sin, cos)`` (0° looks along +z)."""
+    return int(np.round(np.degrees(np.arctan2(pose[2], pose[3])) / 90.0)) % 4
+
+
+def _ego_offsets(radius: int) -> np.ndarray:
+    """(4, 2, S, S) int64: world cell offset (dx, dz) of each egocentric pixel per heading.
+
+    Pixel (row, col): forward f = radius − row, right r = col − radius; offset = f·ahead +
+    r·right with ahead = AHEAD[k] and right = AHEAD[k + 1] (MoveRight's direction).
+    """
+    idx = np.arange(2 * radius + 1)
+    f = (radius - idx)[:, None]
+    r = (idx - radius)[None, :]
+    out = np.empty((4, 2, 2 * radius + 1, 2 * radius + 1), dtype=np.int64)
+    for k in range(4):
+        ax, az = AHEAD[k]
+        rx, rz = AHEAD[(k + 1) % 4]
+        out[k, 0] = f * ax + r * rx
+        out[k, 1] = f * az + r * rz
+    return out
+
+
+def _cone_offsets(depth: int) -> np.ndarray:
+    """(M, 2) int64 (forward, right) cells of a 90° view cone up to ``depth`` cells ahead,
+    the agent's own cell included."""
+    cells = [(f, r) for f in range(depth + 1) for r in range(-f, f + 1)
+             if f * f + r * r <= depth * depth]
+    return np.array(cells, dtype=np.int64)
+
+
+class ExplorerObservation(gym.ObservationWrapper):
+    """Egocentric memory map + scalars instead of the padded graphs (see the module docstring).
+
+    Args:
+        env: an ``ESSGG-v0`` env (any wrapper around it).
+        radius: R, the map is (C, 2R + 1, 2R + 1); 16 cells = ±4 m around the agent.
+        view_depth: depth of the ``in_view`` cone in cells (AI2-THOR's visibility distance is
+            1.5 m = 6 cells).
+        grid_size: the motion grid's spacing in metres (the env's 0.25 m step).
+
+    The episode length cap for ``t / max_steps`` is the env's ``max_steps`` setting.
+    """
+
+    def __init__(self, env: gym.Env, radius: int = 16, view_depth: int = 6,
+                 grid_size: float = 0.25) -> None:
+        super().__init__(env)
+        if not 1 <= int(radius) < WORLD_RADIUS:
+            raise ValueError(f"radius={radius!r}: expected an integer in [1, {WORLD_RADIUS})")
+        if int(view_depth) < 0:
+            raise ValueError(f"view_depth={view_depth!r}: expected ≥ 0")
+        for key in ("pose", "gssg_node_features", "gssg_node_mask", "last_action"):
+            if key not in env.observation_space.spaces:
+                raise ValueError(f"ExplorerObservation needs the observation key {key!r}; "
+                                 f"the env has {sorted(env.observation_space.spaces)}")
+        self.radius, self.view_depth = int(radius), int(view_depth)
+        if not float(grid_size) > 0:
+            raise ValueError(f"grid_size={grid_size!r}: expected a positive number of metres")
+        self.grid_size = float(grid_size)
+        self.max_steps = int(env.unwrapped.max_steps)
+        s = 2 * self.radius + 1
+        self.observation_space = spaces.Dict({
+            "map": spaces.Box(0.0, 1.0, (len(MAP_CHANNELS), s, s), np.float32),
+            "scalars": spaces.Box(0.0, 1.0, (len(SCALARS) + N_LAST_ACTIONS,), np.float32),
+        })
+        self._ego = _ego_offsets(self.radius)
+        self._cone = _cone_offsets(self.view_depth)
+        n = 2 * WORLD_RADIUS + 1
+        # Allocentric memory: [visited, looked k=0..3 (world headings), blocked, in_view count].
+        self._mem = np.zeros((7, n, n), dtype=np.float32)
+        self._origin = (0, 0)
+        self._prev: tuple[tuple[int, int], int] | None = None
+        self._move_ok, self._revisit, self._t = True, False, 0
+        self._pending_action: np.ndarray | None = None
+
+    # -- Gymnasium API ------------------------------------------------------------------------
+    def reset(self, **kwargs: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._mem[:] = 0.0
+        self._origin = self._cell(obs["pose"])
+        self._prev = None
+        self._move_ok, self._t = True, 0
+        self._pending_action = None
+        return self.observation(obs), info
+
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict]:
+        self._pending_action = np.asarray(action).reshape(-1)
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._move_ok = bool(info.get("move_success", True))
+        self._t += 1
+        return self.observation(obs), reward, terminated, truncated, info
+
+    # -- memory -------------------------------------------------------------------------------
+    def _cell(self, pose: np.ndarray) -> tuple[int, int]:
+        g = self.grid_size
+        return int(round(float(pose[0]) / g)), int(round(float(pose[1]) / g))
+
+    def _index(self, cells: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Memory indices of world cells (…, 2); cells off the memory are refused."""
+        ix = cells[..., 0] - self._origin[0] + WORLD_RADIUS
+        iz = cells[..., 1] - self._origin[1] + WORLD_RADIUS
+        return ix, iz
+
+    def _in_memory(self, ix: np.ndarray, iz: np.ndarray) -> np.ndarray:
+        n = 2 * WORLD_RADIUS
+        return (ix >= 0) & (ix <= n) & (iz >= 0) & (iz <= n)
+
+    def _record(self, cell: tuple[int, int], heading: int) -> None:
+        """Fold the pose reached now (and a failed move before it) into the memory."""
+        ix, iz = self._index(np.array(cell))
+        if not self._in_memory(ix, iz):
+            raise ValueError(f"agent cell {cell} is more than {WORLD_RADIUS} cells from the "
+                             f"episode's start {self._origin}: enlarge WORLD_RADIUS")
+        self._revisit = bool(self._mem[1 + heading, ix, iz])
+        if self._prev is not None and self._pending_action is not None and not self._move_ok:
+            (pcell, pheading), move = self._prev, int(self._pending_action[0])
+            if move:
+                dx, dz = AHEAD[(pheading + MOVE_OFFSET[move]) % 4]
+                bx, bz = self._index(np.array((pcell[0] + dx, pcell[1] + dz)))
+                if self._in_memory(bx, bz):
+                    self._mem[5, bx, bz] = 1.0
+        self._mem[0, ix, iz] = 1.0
+        self._mem[1 + heading, ix, iz] = 1.0
+        ax, az = AHEAD[heading]
+        rx, rz = AHEAD[(heading + 1) % 4]
+        f, r = self._cone[:, 0], self._cone[:, 1]
+        cx, cz = ix + f * ax + r * rx, iz + f * az + r * rz
+        ok = self._in_memory(cx, cz)
+        np.add.at(self._mem[6], (cx[ok], cz[ok]), 1.0)
+        self._prev = (cell, heading)
+
+    def _object_layers(self, obs: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray,
+                                                                  np.ndarray]:
+        """Seen / under-seen object layers of the allocentric memory from the GSSG, and V."""
+        n = 2 * WORLD_RADIUS + 1
+        seen = np.zeros((n, n), dtype=np.float32)
+        under = np.zeros((n, n), dtype=np.float32)
+        mask = np.asarray(obs["gssg_node_mask"]).astype(bool)
+        feats = np.asarray(obs["gssg_node_features"])[mask]
+        vis = feats[:, 3]
+        if len(feats):
+            cells = np.stack([np.round(feats[:, 0] / self.grid_size),
+                              np.round(feats[:, 2] / self.grid_size)], axis=1).astype(np.int64)
+            ix, iz = self._index(cells)
+            ok = self._in_memory(ix, iz)
+            is_seen = vis >= SEEN
+            np.add.at(seen, (ix[ok & is_seen], iz[ok & is_seen]), 1.0)
+            np.add.at(under, (ix[ok & ~is_seen], iz[ok & ~is_seen]),
+                      (1.0 - vis[ok & ~is_seen] / SEEN).astype(np.float32))
+        return seen, under, vis
+
+    def observation(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+        pose = np.asarray(obs["pose"])
+        cell, heading = self._cell(pose), _heading_of(pose)
+        self._record(cell, heading)
+        seen, under, vis = self._object_layers(obs)
+        ix, iz = self._index(np.array(cell))
+        offx, offz = self._ego[heading]
+        px, pz = ix + offx, iz + offz  # (S, S) memory indices of the egocentric pixels
+        s = 2 * self.radius + 1
+        out = np.zeros((len(MAP_CHANNELS), s, s), dtype=np.float32)
+        ok = self._in_memory(px, pz)
+        qx, qz = px[ok], pz[ok]
+        out[0][ok] = self._mem[0, qx, qz]
+        for j in range(4):  # relative heading j = world heading (heading + j) mod 4
+            out[1 + j][ok] = self._mem[1 + (heading + j) % 4, qx, qz]
+        out[5][ok] = self._mem[5, qx, qz]
+        out[6][ok] = np.minimum(self._mem[6, qx, qz], _IN_VIEW_CAP) / _IN_VIEW_CAP
+        out[7][ok] = np.minimum(seen[qx, qz], _SEEN_CAP) / _SEEN_CAP
+        out[8][ok] = np.minimum(under[qx, qz], 1.0)
+        n_nodes = len(vis)
+        n_seen = int(np.count_nonzero(vis >= SEEN))
+        scalars = np.zeros(len(SCALARS) + N_LAST_ACTIONS, dtype=np.float32)
+        scalars[:len(SCALARS)] = (
+            min(self._t / self.max_steps, 1.0), min(n_nodes / 100.0, 1.0),
+            n_seen / n_nodes if n_nodes else 0.0, min((n_nodes - n_seen) / 20.0, 1.0),
+            float(self._move_ok), float(self._revisit),
+        )
+        scalars[len(SCALARS) + int(obs["last_action"])] = 1.0
+        return {"map": out, "scalars": scalars}

@@ -1,0 +1,136 @@
+"""ExplorerObservation: hand-checked map contents, and only observed data used."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import sb3_essgg  # noqa: F401
+from sb3_essgg.envs.explorer_obs import MAP_CHANNELS, SCALARS, ExplorerObservation
+from sb3_essgg.envs.explorer_reward import RecallReward
+from sb3_essgg.envs.motion import AHEAD
+
+R = 5
+CH = {name: i for i, name in enumerate(MAP_CHANNELS)}
+
+
+def make(scene: str = "FloorPlan1", **kwargs) -> ExplorerObservation:
+    return ExplorerObservation(gym.make("ESSGG-v0", scenes=scene, observe_rgb=False),
+                               radius=R, view_depth=2, **kwargs)
+
+
+def test_hand_checked_short_episode():
+    env = make()
+    obs, _ = env.reset(seed=0, options={"pose": (-1.0, 1.0, 180)})
+    m = obs["map"]
+    assert m.shape == (len(MAP_CHANNELS), 2 * R + 1, 2 * R + 1)
+    assert env.observation_space.contains(obs)
+    # Only the start cell is visited, looked at facing the current heading.
+    assert m[CH["visited"]].sum() == 1 and m[CH["visited"], R, R] == 1
+    assert m[CH["looked_ahead"], R, R] == 1 and m[CH["looked_back"]].sum() == 0
+    # The view cone (90°, radius 2 cells) lies ahead: (forward, right) = (0, 0), (1, -1 … 1),
+    # (2, 0) — (2, ±1) is 2.24 cells away.
+    expected = np.zeros((2 * R + 1, 2 * R + 1), dtype=bool)
+    expected[R, R] = expected[R - 1, R - 1: R + 2] = expected[R - 2, R] = True
+    assert np.array_equal(m[CH["in_view"]] > 0, expected)
+    assert obs["scalars"][len(SCALARS) + 15] == 1  # last action START
+    # Facing 180° (−z), MoveAhead goes to z = 0.75: the start cell is now right behind.
+    obs, *_ = env.step(np.array([1, 0]))
+    m = obs["map"]
+    assert m[CH["visited"], R + 1, R] == 1 and m[CH["visited"], R, R] == 1
+    assert m[CH["looked_ahead"], R + 1, R] == 1
+    # Turn right: heading 270° (−x); the start cell (+z of here) is now on the right.
+    obs, *_ = env.step(np.array([0, 2]))
+    m = obs["map"]
+    assert m[CH["visited"]].sum() == 2 and m[CH["visited"], R, R + 1] == 1
+    # Here: looked at 180° (now "left") and 270° (now "ahead"); the start cell at 180°.
+    assert m[CH["looked_ahead"], R, R] == 1 and m[CH["looked_left"], R, R] == 1
+    assert m[CH["looked_left"], R, R + 1] == 1 and m[CH["looked_ahead"], R, R + 1] == 0
+    assert obs["scalars"][0] == pytest.approx(2 / 40)
+    # Objects: the seen / under-seen layers count the GSSG's nodes (cells in the window).
+    st = env.unwrapped.state
+    n_seen = int((st.V[st.known] >= 0.8).sum())
+    assert obs["scalars"][1] == pytest.approx(len(st.node_order) / 100)
+    assert obs["scalars"][2] == pytest.approx(n_seen / len(st.node_order))
+    assert m[CH["seen_objects"]].sum() * 3 <= n_seen + 1e-5
+    assert m[CH["blocked"]].sum() == 0
+
+
+def test_failed_move_marks_blocked_cell_ahead():
+    env = make()
+    scene = env.unwrapped.scene
+    # A pose whose cell ahead is not reachable (found with the scene's data; the wrapper only
+    # sees that the move failed).
+    for x, z in scene.grid_xz:
+        c = scene.cell(x, z)
+        k = next((k for k in range(4)
+                  if scene.position_index_of_cell((c[0] + AHEAD[k][0], c[1] + AHEAD[k][1])) < 0),
+                 None)
+        if k is not None:
+            break
+    obs, _ = env.reset(options={"pose": (float(x), float(z), 90 * k)})
+    obs, _, _, _, info = env.step(np.array([1, 0]))
+    assert not info["move_success"]
+    m = obs["map"]
+    assert m[CH["blocked"]].sum() == 1 and m[CH["blocked"], R - 1, R] == 1
+    assert m[CH["visited"]].sum() == 1 and obs["scalars"][4] == 0  # move_ok
+    assert obs["scalars"][5] == 1  # same pose again: a revisit
+
+
+class _Replay(gym.Env):
+    """Plays back recorded observations / infos: no scene, no hidden data at all."""
+
+    def __init__(self, space: gym.spaces.Dict, frames: list, max_steps: int) -> None:
+        self.observation_space, self.frames, self.max_steps = space, frames, max_steps
+        self.action_space = gym.spaces.MultiDiscrete([5, 3])
+
+    def reset(self, **kwargs):
+        self.i = 0
+        return self.frames[0][0], self.frames[0][1]
+
+    def step(self, action):
+        self.i += 1
+        obs, info = self.frames[self.i]
+        return obs, 0.0, False, self.i == len(self.frames) - 1, info
+
+
+def test_map_uses_only_observations():
+    env = make("FloorPlan5")
+    rng = np.random.default_rng(3)
+    obs, info = env.env.reset(seed=1)
+    frames, actions = [(obs, info)], []
+    for _ in range(25):
+        a = np.array([rng.integers(0, 5), rng.integers(1, 3)])
+        obs, _, _, _, info = env.env.step(a)
+        frames.append((obs, info))
+        actions.append(a)
+    live = make("FloorPlan5")
+    replay = ExplorerObservation(_Replay(env.env.observation_space, frames, 40), radius=R,
+                                 view_depth=2)
+    a_obs, _ = live.reset(seed=1)
+    b_obs, _ = replay.reset()
+    for a in actions:
+        assert all(np.array_equal(a_obs[k], b_obs[k]) for k in a_obs)
+        a_obs, *_ = live.step(a)
+        b_obs, *_ = replay.step(a)
+    assert all(np.array_equal(a_obs[k], b_obs[k]) for k in a_obs)
+    assert a_obs["map"][CH["visited"]].sum() > 1
+
+
+def test_bad_arguments():
+    base = gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False)
+    with pytest.raises(ValueError, match="radius"):
+        ExplorerObservation(base, radius=0)
+    with pytest.raises(ValueError, match="rho"):
+        RecallReward(base, rho=-1)
+
+
+def test_recall_reward_sums_to_recall_gain():
+    env = RecallReward(make("FloorPlan2"), rho=0.01, beta=0.0)
+    _, info = env.reset(seed=0)
+    start, total, t = info["node_recall"], 0.0, 0
+    for _ in range(10):
+        _, r, term, trunc, info = env.step(np.array([1, 2]))
+        total, t = total + r, t + 1
+    assert total == pytest.approx(info["node_recall"] - start - 0.01 * t)
