@@ -16,33 +16,6 @@ logs --seed 0`` then ``python -m sb3_essgg.evaluate --algo ppo -f logs --exp-id 
 * Env: the thesis setting (train kitchens, ``every_step``, 40-step cap, Stop chosen).
 """
 
-from sb3_essgg.envs.explorer_obs import ExplorerObservation  # noqa: F401  (import check)
-from sb3_essgg.features.map_encoder import MapEncoder
-from sb3_essgg.zoo import METRICS_CALLBACK, env_kwargs
+from sb3_essgg.explorer_preset import explorer_hyperparams
 
-OBS_WRAPPER = "sb3_essgg.envs.explorer_obs.ExplorerObservation"
-REWARD_WRAPPER = "sb3_essgg.envs.explorer_reward.RecallReward"
-
-hyperparams = {
-    "ESSGG-v0": {
-        "policy": "MultiInputPolicy",
-        "n_timesteps": 1_000_000,
-        "n_envs": 8,
-        "n_steps": 256,
-        "batch_size": 256,
-        "n_epochs": 4,
-        "learning_rate": 3e-4,
-        "gamma": 0.99,
-        "gae_lambda": 0.95,
-        "clip_range": 0.2,
-        "ent_coef": 0.01,
-        "vf_coef": 0.5,
-        "max_grad_norm": 0.5,
-        "policy_kwargs": {"features_extractor_class": MapEncoder,
-                          "net_arch": {"pi": [128], "vf": [128]}},
-        "env_kwargs": env_kwargs(step_penalty=0.014, max_steps=40),
-        "env_wrapper": [{OBS_WRAPPER: {"radius": 16, "view_depth": 6}},
-                        {REWARD_WRAPPER: {"rho": 0.01, "beta": 0.1}}],
-        "callback": METRICS_CALLBACK,
-    }
-}
+hyperparams = explorer_hyperparams(rho=0.01, beta=0.1, reward="recall", augment=False)

@@ -1,0 +1,66 @@
+"""The rl-zoo hyperparameters of the ``explorer`` presets (``hyperparams/explorer*.py``).
+
+One function builds every variant so the ablation presets differ only in the named switches:
+SB3 PPO, :class:`~sb3_essgg.envs.explorer_obs.ExplorerObservation` (egocentric memory map, no
+padded graphs), :class:`~sb3_essgg.features.map_encoder.MapEncoder`, and either the recall
+reward (:class:`~sb3_essgg.envs.explorer_reward.RecallReward`) or the env's thesis reward.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from sb3_essgg.features.map_encoder import MapEncoder
+from sb3_essgg.zoo import METRICS_CALLBACK, env_kwargs
+
+OBS_WRAPPER = "sb3_essgg.envs.explorer_obs.ExplorerObservation"
+REWARD_WRAPPER = "sb3_essgg.envs.explorer_reward.RecallReward"
+REWARDS = ("recall", "thesis")
+
+
+def explorer_hyperparams(rho: float = 0.01, beta: float = 0.1, reward: str = "recall",
+                         augment: bool = False, radius: int = 16, view_depth: int = 6,
+                         n_timesteps: int = 1_000_000, max_steps: int = 40,
+                         visibility_update: str = "every_step",
+                         step_penalty: float = 0.014) -> dict[str, Any]:
+    """``{"ESSGG-v0": {...}}`` for the zoo.
+
+    Args:
+        rho / beta: :class:`RecallReward` per-step cost and mean-visibility weight
+            (``reward="recall"``); ``step_penalty`` is the thesis ρ (``reward="thesis"``).
+        augment: train on the 10 training kitchens under the 8 grid symmetries (80 scenes,
+            :func:`sb3_essgg.scenes.augment.augmented_scene_paths`); evaluation still uses the
+            original kitchens (``--scenes`` replaces ``scenes``).
+        radius / view_depth: map half-size and view-cone depth in cells.
+    """
+    if reward not in REWARDS:
+        raise ValueError(f"reward={reward!r}: expected one of {REWARDS}")
+    scenes: Any = "train"
+    if augment:
+        from sb3_essgg.scenes.augment import augmented_scene_paths
+
+        scenes = augmented_scene_paths("train")
+    wrappers: list[Any] = [{OBS_WRAPPER: {"radius": radius, "view_depth": view_depth}}]
+    if reward == "recall":
+        wrappers.append({REWARD_WRAPPER: {"rho": rho, "beta": beta}})
+    return {"ESSGG-v0": {
+        "policy": "MultiInputPolicy",
+        "n_timesteps": n_timesteps,
+        "n_envs": 8,
+        "n_steps": 256,
+        "batch_size": 256,
+        "n_epochs": 4,
+        "learning_rate": 3e-4,
+        "gamma": 0.99,
+        "gae_lambda": 0.95,
+        "clip_range": 0.2,
+        "ent_coef": 0.01,
+        "vf_coef": 0.5,
+        "max_grad_norm": 0.5,
+        "policy_kwargs": {"features_extractor_class": MapEncoder,
+                          "net_arch": {"pi": [128], "vf": [128]}},
+        "env_kwargs": env_kwargs(step_penalty=step_penalty, max_steps=max_steps,
+                                 visibility_update=visibility_update, scenes=scenes),
+        "env_wrapper": wrappers,
+        "callback": METRICS_CALLBACK,
+    }}

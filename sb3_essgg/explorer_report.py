@@ -1,0 +1,170 @@
+"""Benchmark a trained explorer beside the equal-length random walk and the oracle.
+
+Usage::
+
+    python -m sb3_essgg.explorer_report --run logs/explorer/ppo/ESSGG-v0_1 --episodes 100 \
+        --seeds 0 1 2 [--oracle] [--curve] --out results/explorer/run1
+
+For each split (train, test) and episode seed: the checkpoint's Node Recall and Mean Steps
+(stochastic and deterministic actions), then the random walk whose per-step Stop probability p
+gives the same expected length, E[L] = (1 − (1 − p)^T) / p with T = ``max_steps``, on the same
+start states (same env seed), and optionally the oracle expert. Node Recall is reported as
+mean ± 95 % CI (normal approximation, 1.96 · std / √n over episodes). ``--curve`` evaluates
+every ``rl_model_<steps>_steps.zip`` of the run (recall vs training env steps). Which of
+stochastic / deterministic is "the agent" is chosen on the **train** kitchens only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg.agents import RandomWalkAgent
+from sb3_essgg.checkpoints import check_compatible, make_eval_env, training_config
+from sb3_essgg.evaluate import run_episodes
+
+
+def expected_length(stop_prob: float, max_steps: int) -> float:
+    """E[min(G, T)] of a geometric stop time G with per-step probability ``stop_prob``."""
+    p = float(stop_prob)
+    return float(max_steps) if p == 0.0 else float(-np.expm1(max_steps * np.log1p(-p)) / p)
+
+
+def stop_prob_for_length(mean_steps: float, max_steps: int) -> float:
+    """The p whose capped random walk lasts ``mean_steps`` on average (bisection)."""
+    if not 1.0 <= mean_steps <= max_steps:
+        raise ValueError(f"mean_steps={mean_steps!r}: expected a value in [1, {max_steps}]")
+    lo, hi = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if expected_length(mid, max_steps) > mean_steps else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def summary(records: list[dict[str, Any]]) -> dict[str, float]:
+    """Node Recall mean and 95 % CI half-width, Mean Steps, per-episode counts."""
+    r = np.array([e["node_recall"] for e in records])
+    s = np.array([e["steps"] for e in records])
+    return {"node_recall": float(r.mean()), "ci95": float(1.96 * r.std(ddof=1) / np.sqrt(len(r))),
+            "mean_steps": float(s.mean()), "episodes": len(r)}
+
+
+def _pooled(per_seed: list[list[dict[str, Any]]]) -> dict[str, float]:
+    return summary([e for recs in per_seed for e in recs])
+
+
+def evaluate_model(model: Any, config: dict[str, Any], split: str, seeds: list[int],
+                   episodes: int, max_steps: int, deterministic: bool) -> list[list[dict]]:
+    """Episode records per seed of a checkpoint in its training env layout on ``split``."""
+    out = []
+    for seed in seeds:
+        env = make_eval_env(config, scenes=split, max_steps=max_steps)
+        check_compatible(model, env, config)
+        out.append(run_episodes(env, model, episodes, seed=seed, deterministic=deterministic))
+        env.close()
+    return out
+
+
+def evaluate_agent(make_agent: Any, split: str, seeds: list[int], episodes: int,
+                   max_steps: int, visibility_update: str) -> list[list[dict]]:
+    """Episode records per seed of a non-learned agent ``make_agent(env, seed)``."""
+    out = []
+    for seed in seeds:
+        env = gym.make("ESSGG-v0", scenes=split, max_steps=max_steps, observe_rgb=False,
+                       visibility_update=visibility_update)
+        out.append(run_episodes(env, make_agent(env, seed), episodes, seed=seed))
+        env.close()
+    return out
+
+
+def _checkpoints(run: Path) -> list[tuple[int, Path]]:
+    found = [(int(m.group(1)), p) for p in run.glob("rl_model_*_steps.zip")
+             if (m := re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))]
+    return sorted(found) + [(-1, run / "ESSGG-v0.zip")]
+
+
+def _atomic_json(path: Path, data: Any) -> None:
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(data, indent=2))
+    os.replace(tmp, path)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--run", type=Path, required=True, help="zoo run folder")
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--max-steps", type=int, default=40)
+    parser.add_argument("--splits", nargs="+", default=["train", "test"])
+    parser.add_argument("--oracle", action="store_true", help="also run the oracle expert")
+    parser.add_argument("--curve", action="store_true", help="evaluate every checkpoint")
+    parser.add_argument("--curve-episodes", type=int, default=100)
+    parser.add_argument("--out", type=Path, required=True)
+    args = parser.parse_args(argv)
+
+    import torch
+    from rl_zoo3 import ALGOS
+
+    from sb3_essgg.checkpoints import load_checkpoint
+
+    torch.set_num_threads(1)
+    config = training_config(args.run)
+    mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
+    args.out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, Any] = {"run": str(args.run), "seeds": args.seeds,
+                               "episodes_per_seed": args.episodes, "max_steps": args.max_steps,
+                               "visibility_update": mode}
+    model = load_checkpoint(ALGOS[args.algo], args.run / "ESSGG-v0.zip")
+    for split in args.splits:
+        res: dict[str, Any] = {}
+        for det in (False, True):
+            recs = evaluate_model(model, config, split, args.seeds, args.episodes,
+                                  args.max_steps, det)
+            res["deterministic" if det else "stochastic"] = {
+                "pooled": _pooled(recs), "per_seed": [summary(r) for r in recs]}
+        for label in ("stochastic", "deterministic"):
+            length = res[label]["pooled"]["mean_steps"]
+            p = stop_prob_for_length(length, args.max_steps)
+            recs = evaluate_agent(lambda env, s, p=p: RandomWalkAgent(stop_prob=p, seed=s),
+                                  split, args.seeds, args.episodes, args.max_steps, mode)
+            res[f"random_equal_length_{label}"] = {"stop_prob": p, "pooled": _pooled(recs),
+                                                   "per_seed": [summary(r) for r in recs]}
+        if args.oracle:
+            from sb3_essgg.expert import ExpertAgent
+
+            recs = evaluate_agent(lambda env, s: ExpertAgent(env, seed=s), split, args.seeds,
+                                  args.episodes, args.max_steps, mode)
+            res["oracle"] = {"pooled": _pooled(recs), "per_seed": [summary(r) for r in recs]}
+        results[split] = res
+        print(f"\n{split}: " + "; ".join(f"{k} {v['pooled']['node_recall']:.3f} ± "
+                                         f"{v['pooled']['ci95']:.3f} in "
+                                         f"{v['pooled']['mean_steps']:.2f} steps"
+                                         for k, v in res.items()), flush=True)
+        _atomic_json(args.out / "benchmark.json", results)
+    if args.curve:
+        curve = []
+        for steps, path in _checkpoints(args.run):
+            m = load_checkpoint(ALGOS[args.algo], path)
+            row: dict[str, Any] = {"env_steps": steps if steps >= 0 else "final"}
+            for split in args.splits:
+                recs = evaluate_model(m, config, split, args.seeds[:1], args.curve_episodes,
+                                      args.max_steps, False)
+                row[split] = _pooled(recs)
+            curve.append(row)
+            print(row, flush=True)
+        results["curve"] = curve
+        _atomic_json(args.out / "benchmark.json", results)
+    return results
+
+
+if __name__ == "__main__":
+    main()
