@@ -1,5 +1,5 @@
-"""Ablation preset of ``hyperparams/explorer.py``: as it, but the 10 training kitchens under the 8
-grid symmetries (80 scenes).
+"""Ablation preset: as ``hyperparams/explorer_rho005.py`` (RecallReward rho 0.005), but trained on
+the 10 training kitchens under the 8 grid symmetries (80 scenes; evaluation uses the originals).
 
 ``python train.py --algo ppo --env ESSGG-v0 --conf-file hyperparams/explorer_d4.py -n 1000000
 -f logs --seed 0``
