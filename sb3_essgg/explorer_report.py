@@ -91,6 +91,34 @@ def _checkpoints(run: Path) -> list[tuple[int, Path]]:
     return sorted(found) + [(-1, run / "ESSGG-v0.zip")]
 
 
+def plot_curve(curve: list[dict[str, Any]], splits: list[str], path: Path) -> None:
+    """Node Recall (± 95 % CI) and Mean Steps vs training env steps, one line per split."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = [r for r in curve if isinstance(r["env_steps"], int)]
+    x = np.array([r["env_steps"] for r in rows])
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 3.8))
+    for split in splits:
+        y = np.array([r[split]["node_recall"] for r in rows])
+        ci = np.array([r[split]["ci95"] for r in rows])
+        ax1.plot(x, y, marker="o", label=split)
+        ax1.fill_between(x, y - ci, y + ci, alpha=0.2)
+        ax2.plot(x, [r[split]["mean_steps"] for r in rows], marker="o", label=split)
+    ax1.set(xlabel="training env steps", ylabel="Node Recall (stochastic policy)")
+    ax2.set(xlabel="training env steps", ylabel="Mean Steps")
+    for ax in (ax1, ax2):
+        ax.grid(alpha=0.3)
+        ax.legend()
+    fig.tight_layout()
+    tmp = path.with_name(f".{path.name}.tmp.png")
+    fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    os.replace(tmp, path)
+
+
 def _atomic_json(path: Path, data: Any) -> None:
     tmp = path.with_name(f".{path.name}.tmp")
     tmp.write_text(json.dumps(data, indent=2))
@@ -163,6 +191,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             print(row, flush=True)
         results["curve"] = curve
         _atomic_json(args.out / "benchmark.json", results)
+        plot_curve(curve, args.splits, args.out / "learning_curve.png")
     return results
 
 
