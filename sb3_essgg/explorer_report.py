@@ -3,7 +3,10 @@
 Usage::
 
     python -m sb3_essgg.explorer_report --run logs/explorer/ppo/ESSGG-v0_1 --episodes 100 \
-        --seeds 0 1 2 [--oracle] [--curve] --out results/explorer/run1
+        --seeds 0 1 2 [--curve] --out results/explorer/run1
+    python -m sb3_essgg.explorer_report --baseline oracle --seeds 0 1 2 --out DIR
+    PYTHONPATH=<frontier tree> python sb3_essgg/explorer_report.py --baseline frontier \
+        --budget 25 22 --seeds 0 1 2 --out DIR
 
 For each split (train, test) and episode seed: the checkpoint's Node Recall and Mean Steps
 (stochastic and deterministic actions), then the random walk whose per-step Stop probability p
@@ -125,19 +128,61 @@ def _atomic_json(path: Path, data: Any) -> None:
     os.replace(tmp, path)
 
 
+def _baseline(name: str, budget: int | None) -> Any:
+    """``make_agent(env, seed)`` of a non-learned baseline."""
+    if name == "oracle":
+        from sb3_essgg.expert import ExpertAgent
+
+        return lambda env, seed: ExpertAgent(env, seed=seed)
+    if name == "frontier":  # only in trees that have it (the frontier explorer's branch)
+        from sb3_essgg.agents import FrontierExplorerAgent
+
+        return lambda env, seed: FrontierExplorerAgent(budget=budget, seed=seed)
+    raise ValueError(f"unknown baseline {name!r}: expected 'oracle' or 'frontier'")
+
+
+def _print(split: str, res: dict[str, Any]) -> None:
+    print(f"\n{split}: " + "; ".join(
+        f"{k} {v['pooled']['node_recall']:.3f} ± {v['pooled']['ci95']:.3f} in "
+        f"{v['pooled']['mean_steps']:.2f} steps" for k, v in res.items()), flush=True)
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--run", type=Path, required=True, help="zoo run folder")
+    parser.add_argument("--run", type=Path, help="zoo run folder of the model to benchmark")
+    parser.add_argument("--baseline", choices=("oracle", "frontier"),
+                        help="benchmark this non-learned agent instead of a model")
+    parser.add_argument("--budget", type=int, nargs="+",
+                        help="frontier step budget, one per split (e.g. the model's lengths)")
+    parser.add_argument("--visibility-update", default="every_step",
+                        help="baseline env's rule (a model uses its training rule)")
     parser.add_argument("--algo", default="ppo")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--max-steps", type=int, default=40)
     parser.add_argument("--splits", nargs="+", default=["train", "test"])
-    parser.add_argument("--oracle", action="store_true", help="also run the oracle expert")
     parser.add_argument("--curve", action="store_true", help="evaluate every checkpoint")
     parser.add_argument("--curve-episodes", type=int, default=100)
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
+    if (args.run is None) == (args.baseline is None):
+        parser.error("give exactly one of --run and --baseline")
+    args.out.mkdir(parents=True, exist_ok=True)
+    results: dict[str, Any] = {"seeds": args.seeds, "episodes_per_seed": args.episodes,
+                               "max_steps": args.max_steps}
+    if args.baseline:
+        budgets = args.budget or [None] * len(args.splits)
+        if len(budgets) != len(args.splits):
+            parser.error(f"--budget: {len(budgets)} values for {len(args.splits)} splits")
+        results.update(baseline=args.baseline, visibility_update=args.visibility_update)
+        for split, budget in zip(args.splits, budgets, strict=True):
+            recs = evaluate_agent(_baseline(args.baseline, budget), split, args.seeds,
+                                  args.episodes, args.max_steps, args.visibility_update)
+            results[split] = {args.baseline: {"budget": budget, "pooled": _pooled(recs),
+                                              "per_seed": [summary(r) for r in recs]}}
+            _print(split, results[split])
+        _atomic_json(args.out / f"{args.baseline}.json", results)
+        return results
 
     import torch
     from rl_zoo3 import ALGOS
@@ -147,10 +192,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     torch.set_num_threads(1)
     config = training_config(args.run)
     mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
-    args.out.mkdir(parents=True, exist_ok=True)
-    results: dict[str, Any] = {"run": str(args.run), "seeds": args.seeds,
-                               "episodes_per_seed": args.episodes, "max_steps": args.max_steps,
-                               "visibility_update": mode}
+    results.update(run=str(args.run), visibility_update=mode)
     model = load_checkpoint(ALGOS[args.algo], args.run / "ESSGG-v0.zip")
     for split in args.splits:
         res: dict[str, Any] = {}
@@ -166,17 +208,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                                   split, args.seeds, args.episodes, args.max_steps, mode)
             res[f"random_equal_length_{label}"] = {"stop_prob": p, "pooled": _pooled(recs),
                                                    "per_seed": [summary(r) for r in recs]}
-        if args.oracle:
-            from sb3_essgg.expert import ExpertAgent
-
-            recs = evaluate_agent(lambda env, s: ExpertAgent(env, seed=s), split, args.seeds,
-                                  args.episodes, args.max_steps, mode)
-            res["oracle"] = {"pooled": _pooled(recs), "per_seed": [summary(r) for r in recs]}
         results[split] = res
-        print(f"\n{split}: " + "; ".join(f"{k} {v['pooled']['node_recall']:.3f} ± "
-                                         f"{v['pooled']['ci95']:.3f} in "
-                                         f"{v['pooled']['mean_steps']:.2f} steps"
-                                         for k, v in res.items()), flush=True)
+        _print(split, res)
         _atomic_json(args.out / "benchmark.json", results)
     if args.curve:
         curve = []
