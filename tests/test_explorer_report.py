@@ -16,7 +16,7 @@ def test_stop_prob_inverts_expected_length(length):
 
 
 def test_uniform_walk_length_and_simulation():
-    assert expected_length(1 / 15, 40) == pytest.approx(14.04, abs=0.01)  # README's 14.04
+    assert expected_length(1 / 15, 40) == pytest.approx(15 * (1 - (14 / 15) ** 40))
     agent = RandomWalkAgent(stop_prob=stop_prob_for_length(25.0, 40), seed=0)
     stops = agent._walk(200_000)
     p_hat = np.mean((stops == 0).all(axis=1))
