@@ -16,6 +16,6 @@ logs --seed 0`` then ``python -m sb3_essgg.evaluate --algo ppo -f logs --exp-id 
 * Env: the thesis setting (train kitchens, ``every_step``, 40-step cap, Stop chosen).
 """
 
-from sb3_essgg.explorer_preset import explorer_hyperparams
+from sb3_essgg.zoo.explorer import explorer_hyperparams
 
 hyperparams = explorer_hyperparams(rho=0.01, beta=0.1, reward="recall", augment=False)

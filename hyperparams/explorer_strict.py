@@ -5,7 +5,7 @@
 -f logs --seed 0``
 """
 
-from sb3_essgg.explorer_preset import explorer_hyperparams
+from sb3_essgg.zoo.explorer import explorer_hyperparams
 
 hyperparams = explorer_hyperparams(rho=0.005, beta=0.1, reward="recall", augment=False,
                                    visibility_update="once_per_position")

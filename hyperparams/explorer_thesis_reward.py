@@ -5,6 +5,6 @@
 -n 1000000 -f logs --seed 0``
 """
 
-from sb3_essgg.explorer_preset import explorer_hyperparams
+from sb3_essgg.zoo.explorer import explorer_hyperparams
 
 hyperparams = explorer_hyperparams(rho=0.01, beta=0.1, reward="thesis", augment=False)

@@ -5,7 +5,9 @@ writes a tiny ``conf.py`` into the run's folder that calls :func:`agent_hyperpar
 it with ``--conf-file``. So each checkpoint is a zoo run that ``python -m sb3_essgg.evaluate``
 and ``enjoy.py`` accept.
 
-The four thesis agents (6.5, Table 2 ρ / β, Table 8 sizes; :mod:`sb3_essgg.zoo.thesis`):
+The four thesis agents (6.5, Table 2 ρ / β, Table 8 sizes; :mod:`sb3_essgg.zoo.thesis`) and
+the explorers of :mod:`sb3_essgg.zoo.explorer` (``explorer``: ρ 0.01 per step in the recall
+reward; ``explorer_rho005``: ρ 0.005):
 
 =====================  ===============  ==========================
 name                   zoo algorithm    sequence model
@@ -42,6 +44,15 @@ def _thesis(algo: str, sequence_model: str) -> Callable[[str], dict[str, Any]]:
     return functools.partial(thesis_hyperparams, algo, sequence_model)
 
 
+def _explorer(**kwargs: Any) -> Callable[[str], dict[str, Any]]:
+    def block(vision: str) -> dict[str, Any]:  # graph/vision streams are not used: a map CNN
+        from sb3_essgg.zoo.explorer import explorer_hyperparams
+
+        return explorer_hyperparams(**kwargs)["ESSGG-v0"]
+
+    return block
+
+
 AGENTS: dict[str, AgentSpec] = {
     "a2c_lstm": AgentSpec("a2c_lstm", "recurrent_a2c", _thesis("recurrent_a2c", "lstm")),
     "a2c_transformer": AgentSpec("a2c_transformer", "recurrent_a2c",
@@ -49,6 +60,9 @@ AGENTS: dict[str, AgentSpec] = {
     "reinforce_lstm": AgentSpec("reinforce_lstm", "reinforce", _thesis("reinforce", "lstm")),
     "reinforce_transformer": AgentSpec("reinforce_transformer", "reinforce",
                                        _thesis("reinforce", "transformer")),
+    # issue 14: SB3 PPO + egocentric memory map + map CNN + recall reward (zoo/explorer.py)
+    "explorer": AgentSpec("explorer", "ppo", _explorer(rho=0.01)),
+    "explorer_rho005": AgentSpec("explorer_rho005", "ppo", _explorer(rho=0.005)),
 }
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 from sb3_essgg.features.map_encoder import MapEncoder
-from sb3_essgg.zoo import METRICS_CALLBACK, env_kwargs
+from sb3_essgg.zoo.blocks import METRICS_CALLBACK, MONITOR_KWARGS, env_kwargs
 
 OBS_WRAPPER = "sb3_essgg.envs.explorer_obs.ExplorerObservation"
 REWARD_WRAPPER = "sb3_essgg.envs.explorer_reward.RecallReward"
@@ -63,4 +63,5 @@ def explorer_hyperparams(rho: float = 0.01, beta: float = 0.1, reward: str = "re
                                  visibility_update=visibility_update, scenes=scenes),
         "env_wrapper": wrappers,
         "callback": METRICS_CALLBACK,
+        "monitor_kwargs": MONITOR_KWARGS,
     }}
