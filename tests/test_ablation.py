@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_presets_load_and_plan_every_agent_seed_and_rule():
-    for name in ("thesis", "fast", "smoke"):
+    for name in ("thesis", "fast", "smoke", "explorer"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
         rules = preset["visibility_update"]
@@ -29,7 +29,8 @@ def test_presets_load_and_plan_every_agent_seed_and_rule():
         assert len(baselines) == len(preset["seeds"]) * len(rules)
         assert len({r.run_id for r in runs}) == len(runs)
     thesis = ablation.load_preset("thesis")
-    assert sorted(thesis["agents"]) == sorted(AGENTS) and len(thesis["seeds"]) == 10
+    assert sorted(thesis["agents"]) == sorted(a for a in AGENTS if "explorer" not in a)
+    assert len(thesis["seeds"]) == 10
     assert thesis["timesteps"] == 266_000 and thesis["eval"]["episodes"] == 300
 
 
@@ -80,12 +81,13 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
                  "training_every_step.png", "verdicts.csv"):
         assert (report / name).is_file(), name
     results = pd.read_csv(report / "results.csv")
-    for agent in AGENTS:
+    thesis_agents = [a for a in AGENTS if "explorer" not in a]
+    for agent in thesis_agents:
         for who in (agent, f"random_eq@{agent}", f"frontier_eq@{agent}"):
             assert set(results.loc[results["who"] == who, "split"]) >= {"train", "test"}, who
     assert {"random40", "spin", "oracle"} <= set(results["who"])
     verdicts = pd.read_csv(report / "verdicts.csv")
-    assert len(verdicts) == len(AGENTS) * 2 * 2  # agents × (random, frontier) × splits
+    assert len(verdicts) == len(thesis_agents) * 2 * 2  # agents × (random, frontier) × splits
     assert set(verdicts["verdict"]) <= {"better", "not distinguishable", "worse"}
     # each run is a zoo experiment the evaluate CLI reads
     run = out / "runs" / "a2c_lstm-every_step-s0"
