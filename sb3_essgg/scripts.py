@@ -76,3 +76,8 @@ def ablation() -> None:
 def report() -> None:
     """``essgg-report``: ``python -m sb3_essgg.experiments.report``."""
     _main("sb3_essgg.experiments.report")
+
+
+def explorer_report() -> None:
+    """``essgg-explorer-report``: ``python -m sb3_essgg.explorer_report``."""
+    _main("sb3_essgg.explorer_report")

@@ -64,6 +64,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from sb3_essgg.agents.random_walk import batch_state
 from sb3_essgg.envs.motion import AHEAD, MOVE_OFFSET, ROTATE_DELTA
 
 GRID = 0.25  # m per cell
@@ -167,9 +168,7 @@ class FrontierExplorerAgent:
                 episode_start: np.ndarray | None = None, deterministic: bool = False
                 ) -> tuple[np.ndarray, np.ndarray]:
         """Actions for a single observation ((2,) int64) or a VecEnv batch ((n_envs, 2))."""
-        batched = np.asarray(observation["pose"]).ndim == 2
-        n = len(observation["pose"]) if batched else 1
-        steps = np.zeros(n, dtype=np.int64) if state is None else np.array(state, dtype=np.int64)
+        batched, n, steps = batch_state(observation, state)
         if len(self._memories) != n:
             self._memories = [None] * n
         start = (np.ones(n, bool) if state is None or episode_start is None

@@ -17,6 +17,16 @@ ALL_ACTIONS = np.array([(m, r) for m in range(5) for r in range(3)], dtype=np.in
 SPIN = np.array([0, 2], dtype=np.int64)  # Pass + RotateRight: turn 90° in place
 
 
+def batch_state(observation: dict[str, np.ndarray], state: np.ndarray | None
+                ) -> tuple[bool, int, np.ndarray]:
+    """SB3 ``predict`` inputs of a step-counting agent: (batched, n_envs, steps (n_envs,)
+    int64 — zeros when ``state`` is None)."""
+    batched = np.asarray(observation["pose"]).ndim == 2
+    n = len(observation["pose"]) if batched else 1
+    steps = np.zeros(n, dtype=np.int64) if state is None else np.array(state, dtype=np.int64)
+    return batched, n, steps
+
+
 class RandomWalkAgent:
     """Uniform random walk: Stop with probability ``stop_prob``, otherwise one of the 14 other
     actions uniformly. The default ``stop_prob = 1/15`` is uniform over all 15 actions.
@@ -44,9 +54,7 @@ class RandomWalkAgent:
                 episode_start: np.ndarray | None = None, deterministic: bool = False
                 ) -> tuple[np.ndarray, np.ndarray]:
         """Actions for a single observation ((2,) int64) or a VecEnv batch ((n_envs, 2))."""
-        batched = np.asarray(observation["pose"]).ndim == 2
-        n = len(observation["pose"]) if batched else 1
-        steps = np.zeros(n, dtype=np.int64) if state is None else np.array(state, dtype=np.int64)
+        batched, n, steps = batch_state(observation, state)
         if episode_start is not None:
             steps[np.asarray(episode_start, dtype=bool).reshape(n)] = 0
         actions = self._act(steps)
