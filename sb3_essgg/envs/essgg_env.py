@@ -21,7 +21,7 @@ from sb3_essgg.envs.motion import (
     encode_action,
     next_pose,
 )
-from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout, LSSGCache
+from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout, GSSGArrays, LSSGCache
 from sb3_essgg.scenes.catalog import resolve_scenes
 from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
 from sb3_essgg.scenes.drawing.render_cache import RenderCache, shared_render_cache
@@ -227,6 +227,7 @@ class ESSGGEnv(gym.Env):
         self._cell = self.scene.cell(*self.scene.grid_xz[p])
         self.state = GraphState(self.scene, self.reward_config, self.visibility_update)
         self.state.integrate(pose_index)
+        self._gssg = GSSGArrays(self.layout, self.scene)
         self._score = self.state.score()
         self._last_action = START_ACTION
         self._done = False
@@ -360,9 +361,8 @@ class ESSGGEnv(gym.Env):
                 obs["depth"] = depth.copy()
         for k, v in self._lssg_arrays().items():
             obs[k] = v.copy()
-        nodes = np.asarray(st.node_order, dtype=np.int64)
-        obs.update(self.layout.encode("gssg", self.scene, nodes, st.V[nodes],
-                                      np.asarray(st.edge_order, dtype=np.int64), st.slot))
+        self._gssg.update(st.node_order, st.edge_order, st.V, st.slot)
+        obs.update(self._gssg.arrays("gssg"))
         obs["last_action"] = np.int64(self._last_action)
         x, z = self.scene.grid_xz[self._pose_index // N_HEADINGS]
         rad = np.deg2rad(self._heading * 90.0)

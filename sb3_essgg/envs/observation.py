@@ -139,3 +139,50 @@ class LSSGCache:
         else:
             self._store.move_to_end(key)
         return arrays
+
+
+class GSSGArrays:
+    """The padded GSSG of one episode, updated in place as the graph grows.
+
+    Between two steps the GSSG only gains nodes and edges at the end of its slot order and
+    changes V of known nodes, so re-encoding it whole every step (six fresh arrays) is
+    wasted work: :meth:`update` writes the new slots and the V column, :meth:`arrays` hands
+    out copies. Same values as ``GraphLayout.encode("gssg", …)``.
+    """
+
+    def __init__(self, layout: GraphLayout, scene: Scene) -> None:
+        self.scene = scene
+        n, e = layout.max_nodes, layout.max_edges
+        self._types = np.zeros(n, dtype=np.int64)
+        self._feats = np.zeros((n, len(NODE_FEATURES)), dtype=np.float32)
+        self._mask = np.zeros(n, dtype=np.int8)
+        self._eidx = np.zeros((2, e), dtype=np.int64)
+        self._etype = np.zeros(e, dtype=np.int64)
+        self._emask = np.zeros(e, dtype=np.int8)
+        self._nodes = np.zeros(n, dtype=np.int64)  # scene node index per slot
+        self._k = self._m = 0
+
+    def update(self, node_order: list[int], edge_order: list[int], V: np.ndarray,
+               slot: np.ndarray) -> None:
+        """Bring the arrays to the GSSG's current ``node_order`` / ``edge_order`` (slot order)
+        and aggregated visibility ``V`` (N,); ``slot`` (N,) is each scene node's slot."""
+        k, m, scene = len(node_order), len(edge_order), self.scene
+        if k > self._k:
+            new = np.asarray(node_order[self._k:], dtype=np.int64)
+            self._nodes[self._k:k] = new
+            self._types[self._k:k] = scene.object_types[new]
+            self._feats[self._k:k, :3] = scene.positions[new]
+            self._mask[self._k:k] = 1
+            self._k = k
+        self._feats[:k, 3] = V[self._nodes[:k]]
+        if m > self._m:
+            new_e = np.asarray(edge_order[self._m:], dtype=np.int64)
+            self._eidx[:, self._m:m] = slot[scene.edges[new_e]].T
+            self._etype[self._m:m] = scene.edge_types[new_e]
+            self._emask[self._m:m] = 1
+            self._m = m
+
+    def arrays(self, prefix: str = "gssg") -> dict[str, np.ndarray]:
+        """Copies of the six padded arrays, keyed ``{prefix}_{GRAPH_KEYS[i]}``."""
+        parts = (self._types, self._feats, self._mask, self._eidx, self._etype, self._emask)
+        return {f"{prefix}_{key}": a.copy() for key, a in zip(GRAPH_KEYS, parts, strict=True)}
