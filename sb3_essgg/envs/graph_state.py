@@ -133,7 +133,8 @@ class GraphState:
     @property
     def node_precision(self) -> float:
         """P_node: mean V over GSSG nodes (0 while the GSSG is empty)."""
-        return float(self.V[self.known].mean()) if self.node_order else 0.0
+        # V is 0 off the GSSG, so the mean over its nodes is the sum over all objects ÷ nodes
+        return float(self.V.sum()) / len(self.node_order) if self.node_order else 0.0
 
     def score(self) -> float:
         """S_t = λ_node(R_node + λ_p P_node) + R_edge + λ_p P_edge + λ_d·diversity − ρ·t."""

@@ -228,11 +228,14 @@ class Scene:
             )
         return p * N_HEADINGS + self.heading_index(heading_deg)
 
+    @cached_property
+    def _poses(self) -> tuple[tuple[float, float, int], ...]:
+        return tuple((float(x), float(z), k * HEADING_STEP_DEG)
+                     for x, z in self.grid_xz for k in range(N_HEADINGS))
+
     def pose(self, pose_index: int) -> tuple[float, float, int]:
         """(x, z, heading_deg) of a pose index."""
-        p, k = divmod(int(pose_index), N_HEADINGS)
-        x, z = self.grid_xz[p]
-        return float(x), float(z), k * HEADING_STEP_DEG
+        return self._poses[int(pose_index)]
 
     def visible(self, pose_index: int) -> tuple[np.ndarray, np.ndarray]:
         """Objects visible from a pose: ``(node indices (K,) int16, v (K,) float64)`` views."""
