@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping
 from functools import lru_cache
 from pathlib import Path
+from typing import Any
 
 from sb3_essgg.scenes.scene import Scene, read_scene_file
 
@@ -19,6 +20,9 @@ SPLITS: dict[str, tuple[str, ...]] = {
 }
 SPLITS["all"] = SPLITS["train"] + SPLITS["test"]
 
+_EXPECTED = (f"expected a split name ({', '.join(SPLITS)}), a scene name, a path to a "
+             f"{SUFFIX} file, or a list of these")
+
 
 def list_scenes() -> list[str]:
     """Names of the scenes shipped in the package, in natural order."""
@@ -27,39 +31,76 @@ def list_scenes() -> list[str]:
 
 
 @lru_cache(maxsize=64)
-def _load_cached(path: str) -> Scene:
+def _read_version(path: str, inode: int, mtime_ns: int, size: int) -> Scene:
+    """One version of the file at ``path``: a file replaced on disk (a new inode, as with
+    ``os.replace``, or another modification time or size) has another key."""
     return read_scene_file(path)
+
+
+def _load_cached(path: str) -> Scene:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return read_scene_file(path)  # raises SceneFormatError naming the missing file
+    return _read_version(path, st.st_ino, st.st_mtime_ns, st.st_size)
 
 
 def load_scene(name_or_path: str | os.PathLike) -> Scene:
     """Load a shipped scene by name (``"FloorPlan1"``) or any ``.scene.npz`` file by path.
 
-    Scenes are immutable, so repeated loads of the same file return the same object.
+    Scenes are immutable, so repeated loads of an unchanged file return the same object; a file
+    replaced on disk (other modification time or size) is read again.
     """
+    if not isinstance(name_or_path, (str, os.PathLike)):
+        raise ValueError(f"scene {name_or_path!r}: expected a scene name or a path to a "
+                         f"{SUFFIX} file")
     text = os.fspath(name_or_path)
+    if Path(text).is_dir():
+        raise ValueError(f"scene {text!r} is a folder: expected a scene name or a path to a "
+                         f"{SUFFIX} file (list the folder's files to use them all)")
     if text.endswith(".npz") or os.sep in text or Path(text).is_file():
         return _load_cached(str(Path(text).resolve()))
     path = DATA_DIR / f"{text}{SUFFIX}"
     if not path.is_file():
         raise ValueError(
-            f"unknown scene {text!r}: available scenes are {', '.join(list_scenes())} "
-            f"(or pass a path to a {SUFFIX} file)"
+            f"unknown scene {text!r}: available scenes are {', '.join(list_scenes())}, splits "
+            f"{', '.join(SPLITS)} (or pass a path to a {SUFFIX} file)"
         )
     return _load_cached(str(path))
 
 
-def resolve_scenes(spec: str | os.PathLike | Iterable[str | os.PathLike]) -> list[Scene]:
+def resolve_scenes(spec: Any) -> list[Scene]:
     """Scenes for a split name (``"train"``, ``"test"``, ``"all"``), a scene name, a path, or a
-    list of names/paths; order is kept, duplicates are an error."""
+    list of these (split names in a list expand in place); order is kept, duplicates are an
+    error, anything else is a ``ValueError`` naming the value."""
     if isinstance(spec, (str, os.PathLike)):
-        text = os.fspath(spec)
-        items: Sequence[str | os.PathLike] = SPLITS[text] if text in SPLITS else [text]
-    else:
+        items: list[Any] = [spec]
+    elif isinstance(spec, Iterable) and not isinstance(spec, (bytes, Mapping)):
         items = list(spec)
-    if not items:
-        raise ValueError("no scenes given: expected a split name, a scene name or a list")
-    scenes = [load_scene(s) for s in items]
+    else:
+        raise ValueError(f"scenes={spec!r}: {_EXPECTED}")
+    expanded: list[str] = []
+    for item in items:
+        if not isinstance(item, (str, os.PathLike)):
+            raise ValueError(f"scenes={spec!r}: entry {item!r} is not a name or path; "
+                             f"{_EXPECTED}")
+        text = os.fspath(item)
+        expanded.extend(SPLITS.get(text, (text,)))
+    if not expanded:
+        raise ValueError(f"scenes={spec!r} is empty: {_EXPECTED}")
+    scenes = [load_scene(s) for s in expanded]
     names = [s.name for s in scenes]
     if len(set(names)) != len(names):
         raise ValueError(f"scene list {names} names a scene twice")
     return scenes
+
+
+def scene_spec(scene: Scene) -> str:
+    """What reloads ``scene`` with :func:`load_scene`: its name for a shipped kitchen, else the
+    absolute path of its file (e.g. for a demo's recorded ``env_kwargs``)."""
+    if scene.source is None:
+        raise ValueError(f"scene {scene.name!r} was built in memory: save it "
+                         f"(sb3_essgg.scenes.scene.save_scene) to refer to it by path")
+    shipped = (DATA_DIR / f"{scene.name}{SUFFIX}").resolve()
+    return scene.name if Path(scene.source).resolve() == shipped else str(
+        Path(scene.source).resolve())

@@ -17,6 +17,8 @@ AI2-THOR yaw: 0 looks along +z, 90 along +x) give the pose index ``p * 4 + k``.
 from __future__ import annotations
 
 import json
+import math
+import numbers
 from dataclasses import dataclass, field
 from functools import cached_property
 from importlib import resources
@@ -136,15 +138,29 @@ class Scene:
         n, e, p = self.n_objects, self.n_edges, self.n_positions
         where = self.source or self.name
 
-        def check(ok: bool, fieldname: str, expected: str) -> None:
+        def check(ok: bool, fieldname: str, expected: str, got: str = "") -> None:
             if not ok:
-                raise SceneFormatError(f"scene {where!r}: field {fieldname!r}: expected {expected}")
+                raise SceneFormatError(f"scene {where!r}: field {fieldname!r}: expected "
+                                       f"{expected}" + (f", got {got}" if got else ""))
 
+        g = self.grid_size
+        check(isinstance(g, numbers.Real) and math.isfinite(g) and g > 0, "grid_size",
+              "a positive number of metres", repr(g))
+        check(n >= 1, "object_ids", "at least one object", "none")
+        check(p >= 1, "grid_xz", "at least one reachable position", "none")
+        for f in ("positions", "aabb_center", "aabb_size", "grid_xz", "vis_values"):
+            a = getattr(self, f)
+            bad = int(np.count_nonzero(~np.isfinite(a)))
+            check(bad == 0, f, "finite numbers", f"{bad} NaN or infinite values")
         for f in ("positions", "aabb_center", "aabb_size"):
             check(getattr(self, f).shape == (n, 3), f, f"shape ({n}, 3)")
         for f in ("object_types", "parent"):
             check(getattr(self, f).shape == (n,), f, f"shape ({n},)")
         check(self.flags.shape == (n, len(FLAG_NAMES)), "flags", f"shape ({n}, {len(FLAG_NAMES)})")
+        negative = np.flatnonzero(np.any(self.aabb_size < 0, axis=1))
+        check(negative.size == 0, "aabb_size", "non-negative box sizes (m)",
+              f"{negative.size} negative, e.g. object {self.object_ids[negative[:1]].tolist()} "
+              f"{self.aabb_size[negative[:1]].tolist()}")
         check(len(set(self.object_ids.tolist())) == n, "object_ids", "unique ids")
         check(
             bool(np.all((self.object_types >= 0) & (self.object_types < len(OBJECT_TYPES)))),
@@ -159,6 +175,9 @@ class Scene:
             "edge_types", f"values in [0, {len(RELATION_TYPES)})",
         )
         check(self.grid_xz.ndim == 2 and self.grid_xz.shape[1] == 2, "grid_xz", "shape (P, 2)")
+        off = np.abs(self.grid_xz / g - np.rint(self.grid_xz / g)) > 1e-3
+        check(not off.any(), "grid_xz", f"positions on the {g} m grid",
+              f"{int(off.any(axis=1).sum())} off it, e.g. {self.grid_xz[off.any(axis=1)][:1]}")
         check(self.vis_indptr.shape == (N_HEADINGS * p + 1,), "vis_indptr", f"shape ({4 * p + 1},)")
         m = self.vis_objects.shape[0]
         check(
