@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import tempfile
 import zipfile
 import zlib
 from collections.abc import Iterator, Mapping
@@ -144,3 +145,21 @@ class NpzSchema:
                 bad = int(np.count_nonzero(~np.isfinite(a)))
                 raise self.error(f"{where}: field {key!r} holds {bad} NaN or infinite values, "
                                  "expected finite numbers")
+
+
+def ensure_writable_dir(path: PathLike, what: str = "output folder") -> Path:
+    """Create the folder ``path`` if needed and check that a file can be written in it, so a
+    job fails before its work rather than when it saves the result; returns ``path``.
+
+    Raises ValueError naming ``what``, the folder and the operating system's reason.
+    """
+    path = Path(path)
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as exc:
+        raise ValueError(f"{what} {str(path)!r} is not a writable folder "
+                         f"({exc.strerror or exc}): expected a folder this user can write to"
+                         ) from exc
+    return path

@@ -2,11 +2,17 @@
 
 from __future__ import annotations
 
+import json
+import shutil
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
+from sb3_essgg.expert.generate import DemoFormatError, generate, load_demos
+from sb3_essgg.expert.generate import main as generate_main
+from sb3_essgg.imitation.pretrain import PretrainConfig, pretrain
 from sb3_essgg.io import atomic_savez
 from sb3_essgg.scenes import SPLITS, SceneFormatError, load_scene
 from sb3_essgg.scenes.catalog import SUFFIX
@@ -95,3 +101,117 @@ def test_bad_reset_pose_is_a_clear_value_error(pose, message):
         env.reset(options={"pose": pose})
     obs, info = env.reset(options={"pose": (-1.0, 1.0, 0)})  # a good pose still works
     assert info["pose"] == (-1.0, 1.0, 0)
+
+
+# -- demonstrations: load_demos, generate --resume, pretrain --resume / --out --------------------
+@pytest.fixture(scope="module")
+def demo_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("demos")
+    generate(["FloorPlan4"], per_scene=2, out=out, seed=0, max_steps=6, progress=False)
+    return out
+
+
+def _rewrite(path, **changes):
+    """Rewrite the demo file at ``path`` with some fields replaced (callables get the old)."""
+    with np.load(path) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    for key, change in changes.items():
+        arrays[key] = change(arrays[key]) if callable(change) else np.asarray(change)
+    atomic_savez(path, arrays)
+
+
+def _node_type_999(a):
+    a = a.copy()
+    a[0, 0] = 999
+    return a
+
+
+def _fifty_slots(tmp_demo):
+    with np.load(tmp_demo) as npz:
+        return {k: npz[k][:, :50] for k in npz.files if "_node_" in k}
+
+
+@pytest.mark.parametrize(("case", "message"), [
+    ("fifty_slots", r"field 'obs/[lg]ssg_node_\w+' has shape \(\d+, 50(, 4)?\) and dtype \w+, "
+                    r"expected \(\d+, 96(, 4)?\) \w+ as its env_kwargs' env observes"),
+    ("node_type", r"field 'obs/gssg_node_types' holds 1 values outside its observation space, "
+                  r"e.g. 999 where \[0, 63\] was expected"),
+    ("unknown_scene_kwargs", "field 'env_kwargs' does not build the env .*unknown scene "
+                             "'FloorPlan99'"),
+    ("unknown_scene", "field 'scene' is 'FloorPlan99', expected one of the scenes of its "
+                      r"env_kwargs \['FloorPlan4'\]"),
+    ("nan_reward", "field 'rewards' holds 1 NaN or infinite values"),
+])
+def test_load_demos_rejects_what_the_env_cannot_produce(demo_dir, tmp_path, case, message):
+    shutil.copytree(demo_dir, tmp_path / "d")
+    bad = tmp_path / "d" / "FloorPlan4_001.npz"
+    kwargs = json.loads(str(np.load(bad)["env_kwargs"]))
+    changes = {
+        "fifty_slots": lambda: _fifty_slots(bad),
+        "node_type": lambda: {"obs/gssg_node_types": _node_type_999},
+        "unknown_scene_kwargs": lambda: {"env_kwargs": json.dumps({**kwargs,
+                                                                   "scenes": ["FloorPlan99"]})},
+        "unknown_scene": lambda: {"scene": "FloorPlan99"},
+        "nan_reward": lambda: {"rewards": lambda r: np.where(np.arange(len(r)) == 0, np.nan, r)
+                               .astype(np.float32)},
+    }[case]()
+    _rewrite(bad, **changes)
+    with pytest.raises(DemoFormatError, match=f"demo file '{bad}': {message}"):
+        load_demos(tmp_path / "d")
+
+
+def test_generate_resume_validates_values_not_only_presence(demo_dir, tmp_path):
+    out = tmp_path / "d"
+    shutil.copytree(demo_dir, out)
+    _rewrite(out / "FloorPlan4_000.npz",
+             rewards=lambda r: np.full_like(r, np.nan))  # loads, but NaN rewards
+    _rewrite(out / "FloorPlan4_001.npz", **{"obs/lssg_node_types": _node_type_999})
+    summary = generate(["FloorPlan4"], per_scene=2, out=out, seed=0, max_steps=6, resume=True,
+                       progress=False)
+    assert (summary["written"], summary["skipped"]) == (2, 0)
+    for fresh, original in zip(load_demos(out), load_demos(demo_dir), strict=True):
+        assert fresh["sha256"] == original["sha256"]  # regenerated exactly
+
+
+def test_generate_cli_takes_split_lists_and_scene_paths(tmp_path, capsys):
+    path = _scene_file(tmp_path, "FloorPlan5")
+    out = tmp_path / "demos"
+    generate_main(["--scenes", "test", str(path), "FloorPlan4", "--per-scene", "1",
+                   "--max-steps", "3", "--out", str(out)])
+    demos = load_demos(out)  # each rebuilds its env from the recorded env_kwargs
+    assert sorted(d["scene"] for d in demos) == ["FloorPlan13", "FloorPlan14", "FloorPlan15",
+                                                 "FloorPlan4", "FloorPlan5"]
+    by_scene = {d["scene"]: d for d in demos}
+    assert by_scene["FloorPlan5"]["env_kwargs"]["scenes"] == [str(path.resolve())]
+    assert by_scene["FloorPlan4"]["env_kwargs"]["scenes"] == ["FloorPlan4"]
+    for flags, message in ((["--seed", "-1"], "--seed -1: expected an integer ≥ 0"),
+                           (["--per-scene", "0"], "--per-scene 0: expected an integer ≥ 1")):
+        with pytest.raises(SystemExit):
+            generate_main(["--scenes", "FloorPlan4", "--out", str(out), *flags])
+        assert message in capsys.readouterr().err
+
+
+TINY_PRETRAIN = dict(graph_hidden=16, graph_heads=2, graph_layers=0, lstm_hidden=16,
+                     lstm_layers=1, head_hidden=16, batch_size=2, progress=False)
+
+
+def test_pretrain_resume_refuses_other_demos_of_the_same_names(demo_dir, tmp_path):
+    other = tmp_path / "other"  # same file names, other trajectories (another seed)
+    generate(["FloorPlan4"], per_scene=2, out=other, seed=1, max_steps=6, progress=False)
+    assert sorted(p.name for p in other.glob("*.npz")) == sorted(
+        p.name for p in demo_dir.glob("*.npz"))
+    out = tmp_path / "run"
+    pretrain(PretrainConfig(demo_dir, out, epochs=1, **TINY_PRETRAIN))
+    with pytest.raises(ValueError, match=r"--resume: 2 of 2 demo files differ in content from "
+                                         r"those .*state.pt was trained on"):
+        pretrain(PretrainConfig(other, out, epochs=2, resume=True, **TINY_PRETRAIN))
+    again = pretrain(PretrainConfig(demo_dir, out, epochs=2, resume=True, **TINY_PRETRAIN))
+    assert [r["epoch"] for r in again["history"]] == [1, 2]  # the same demos still resume
+
+
+def test_pretrain_out_is_checked_before_any_work(tmp_path):
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    # The demo folder does not exist either: the --out check must come first.
+    with pytest.raises(ValueError, match=f"--out '{blocker}/run' is not a writable folder"):
+        pretrain(PretrainConfig(tmp_path / "no-demos", blocker / "run", **TINY_PRETRAIN))

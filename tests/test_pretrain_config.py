@@ -16,9 +16,9 @@ from sb3_essgg.imitation.pretrain import (
 )
 
 #: The ``config`` keys of metrics.json / state.pt as written by earlier versions.
-RECORDED_KEYS = ["demo_files", "vision", "epochs", "patience", "batch_size", "lr", "seed",
-                 "val_fraction", "extractor_kwargs", "lstm_hidden", "lstm_layers", "head_hidden",
-                 "grad_clip", "device", "progress"]
+RECORDED_KEYS = ["demo_files", "demo_sha256", "vision", "epochs", "patience", "batch_size", "lr",
+                 "seed", "val_fraction", "extractor_kwargs", "lstm_hidden", "lstm_layers",
+                 "head_hidden", "grad_clip", "device", "progress"]
 
 
 def test_cli_defaults_are_the_config_defaults():
@@ -53,10 +53,11 @@ def test_config_rejects_unknown_vision_and_is_frozen():
 
 def test_recorded_form_keeps_the_checkpoint_keys():
     cfg = PretrainConfig(vision="frozen", vision_weights="w.pt", graph_hidden=16, lr=0.01)
-    rec = cfg.recorded(["a.npz", "b.npz"])
+    rec = cfg.recorded(["a.npz", "b.npz"], ["0" * 64, "1" * 64])
     assert list(rec) == RECORDED_KEYS
     assert set(RESUMABLE_CHANGES) <= set(rec)
     assert rec["demo_files"] == ["a.npz", "b.npz"] and rec["lr"] == 0.01
+    assert rec["demo_sha256"] == ["0" * 64, "1" * 64]
     assert rec["grad_clip"] == GRAD_CLIP
     assert rec["extractor_kwargs"] == {"vision": "frozen", "graph_hidden": 16, "graph_heads": 4,
                                        "graph_layers": 2, "vision_weights": "w.pt"}

@@ -22,14 +22,16 @@ field                  dtype, shape        content
 ``index``, ``seed``    int64 ()            trajectory index in its scene; reset / expert seed
 ``start_pose``         float64 (3,)        x, z (m), heading (°) of the reset pose
 ``env_kwargs``         str ()              JSON of the env keyword arguments for a replay
-                                           (``scenes`` = this file's scene only)
+                                           (``scenes`` = this file's scene only: its name,
+                                           or the absolute path of a non-shipped file)
 ``format_version``     int64 ()            :data:`FORMAT_VERSION`
 =====================  ==================  ==================================================
 
 So ``(obs[t], actions[t])`` is an aligned (input, label) pair (the thesis code was off by one);
 ``actions[-1]`` is Stop when ``terminated``. Graph-only observations by default; ``--rgb``
 adds the ``rgb`` images. Files are written atomically (temporary file, then ``os.replace``);
-``--resume`` keeps every file that loads, validates and matches the requested settings, and
+``--resume`` keeps every file that loads, validates (fields, shapes, dtypes and values: no NaN
+reward, node types and slots as the env observes) and matches the requested settings, and
 regenerates the rest. Each trajectory's seed derives from ``(--seed, scene, index)``, so a
 resumed run writes the same files as an uninterrupted one.
 """
@@ -37,6 +39,7 @@ resumed run writes the same files as an uninterrupted one.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import zlib
@@ -45,13 +48,14 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from gymnasium import spaces
 from tqdm import tqdm
 
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.expert.expert import ExpertAgent
 from sb3_essgg.io import NpzSchema, atomic_savez
-from sb3_essgg.scenes.catalog import resolve_scenes
+from sb3_essgg.scenes.catalog import resolve_scenes, scene_spec
 
 FORMAT_VERSION = 1
 OBS_PREFIX = "obs/"
@@ -161,15 +165,69 @@ def load_demo(path: str | os.PathLike) -> dict[str, Any]:
         env_kwargs = json.loads(str(arrays["env_kwargs"]))
     except json.JSONDecodeError as exc:
         raise DemoFormatError(f"{where}: field 'env_kwargs' is not JSON ({exc})") from exc
+    if not isinstance(env_kwargs, dict):
+        raise DemoFormatError(f"{where}: field 'env_kwargs' is {env_kwargs!r}, expected a JSON "
+                              "object of env keyword arguments")
     return {"obs": obs, "actions": actions, "rewards": arrays["rewards"],
             "node_recall": arrays["node_recall"], "terminated": bool(arrays["terminated"]),
             "scene": str(arrays["scene"]), "index": int(arrays["index"]),
             "seed": int(arrays["seed"]), "start_pose": arrays["start_pose"],
-            "env_kwargs": env_kwargs, "path": str(path)}
+            "env_kwargs": env_kwargs, "path": str(path), "sha256": file_sha256(path)}
+
+
+def file_sha256(path: str | os.PathLike) -> str:
+    """Hex SHA-256 of a file's bytes (what ``pretrain --resume`` compares)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def _bounds(space: spaces.Space) -> tuple[np.ndarray, np.ndarray]:
+    """(low, high) of a Box or Discrete observation space, broadcastable to its shape."""
+    if isinstance(space, spaces.Discrete):
+        return np.asarray(space.start), np.asarray(space.start + space.n - 1)
+    return space.low, space.high
+
+
+def check_against_env(demo: dict[str, Any], scene_names: list[str],
+                      observation_space: spaces.Dict) -> None:
+    """Raise :class:`DemoFormatError` naming the file and field unless the demo's scene is one
+    of its env's and every ``obs/<key>`` has that env's keys, shapes, dtypes and value ranges
+    (node slots ``max_nodes``, node types in ``OBJECT_TYPES``, finite features, …)."""
+    where = f"demo file {demo['path']!r}"
+    if demo["scene"] not in scene_names:
+        raise DemoFormatError(f"{where}: field 'scene' is {demo['scene']!r}, expected one of the "
+                              f"scenes of its env_kwargs {scene_names}")
+    obs, t = demo["obs"], len(demo["actions"])
+    missing = sorted(set(observation_space.spaces) - set(obs))
+    if missing:
+        raise DemoFormatError(f"{where}: missing fields {[OBS_PREFIX + k for k in missing]} "
+                              "that its env_kwargs' env observes")
+    for key, v in obs.items():
+        field_name = f"{OBS_PREFIX}{key}"
+        space = observation_space.spaces.get(key)
+        if space is None:
+            raise DemoFormatError(f"{where}: field {field_name!r} is not an observation of its "
+                                  f"env_kwargs' env (keys {sorted(observation_space.spaces)})")
+        if v.shape[1:] != space.shape or v.dtype != space.dtype:
+            raise DemoFormatError(
+                f"{where}: field {field_name!r} has shape {v.shape} and dtype {v.dtype}, "
+                f"expected {(t, *space.shape)} {space.dtype} as its env_kwargs' env observes "
+                "(max_nodes/max_edges/image_size)")
+        low, high = _bounds(space)
+        bad = ~((v >= low) & (v <= high))  # NaN compares False: counted as outside too
+        if bad.any():
+            lo, hi = (np.broadcast_to(b, v.shape)[bad][0].item() for b in (low, high))
+            raise DemoFormatError(f"{where}: field {field_name!r} holds {int(bad.sum())} values "
+                                  f"outside its observation space, e.g. {v[bad][0].item()!r} where "
+                                  f"[{lo}, {hi}] was expected")
 
 
 def load_demos(directory: str | os.PathLike) -> list[dict[str, Any]]:
-    """Every ``*.npz`` trajectory in a folder (sorted by name), validated by :func:`load_demo`."""
+    """Every ``*.npz`` trajectory in a folder (sorted by name), validated by :func:`load_demo`
+    and against the env its ``env_kwargs`` build (:func:`check_against_env`)."""
     directory = Path(directory)
     if not directory.is_dir():
         raise FileNotFoundError(f"demo folder {str(directory)!r} does not exist")
@@ -177,13 +235,30 @@ def load_demos(directory: str | os.PathLike) -> list[dict[str, Any]]:
     if not files:
         raise DemoFormatError(f"demo folder {str(directory)!r} holds no .npz trajectories; "
                               "create them with python -m sb3_essgg.expert.generate")
-    return [load_demo(p) for p in files]
+    demos = [load_demo(p) for p in files]
+    envs: dict[str, tuple[list[str], spaces.Dict]] = {}
+    for demo in demos:
+        key = json.dumps(demo["env_kwargs"], sort_keys=True)
+        if key not in envs:
+            from sb3_essgg.envs.essgg_env import ESSGGEnv
+
+            try:
+                env = ESSGGEnv(**demo["env_kwargs"])
+            except (TypeError, ValueError) as exc:
+                raise DemoFormatError(f"demo file {demo['path']!r}: field 'env_kwargs' does not "
+                                      f"build the env it was recorded in: {exc}") from exc
+            envs[key] = ([s.name for s in env.scenes], env.observation_space)
+        check_against_env(demo, *envs[key])
+    return demos
 
 
-def _matches(path: Path, scene: str, index: int, seed: int, env_kwargs: dict) -> bool:
-    """Is the file at ``path`` a valid trajectory for exactly these settings?"""
+def _matches(path: Path, scene: str, index: int, seed: int, env_kwargs: dict,
+             observation_space: spaces.Dict) -> bool:
+    """Is the file at ``path`` a valid trajectory (values checked, not only fields present)
+    for exactly these settings?"""
     try:
         demo = load_demo(path)
+        check_against_env(demo, [scene], observation_space)
     except DemoFormatError:
         return False
     return (demo["scene"] == scene and demo["index"] == index and demo["seed"] == seed
@@ -198,9 +273,12 @@ def generate(scenes: Any = "train", per_scene: int = 10, out: str | os.PathLike 
     (``written``, ``skipped``, ``files``, ``mean_steps``, ``mean_final_recall``)."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    names = [s.name for s in resolve_scenes(scenes)]
-    env_kwargs = {"scenes": names, "max_steps": int(max_steps), "observe_rgb": bool(rgb),
-                  "image_size": int(image_size), "visibility_update": visibility_update}
+    # Shipped kitchens by name, other scene files by absolute path (what an env reloads).
+    specs = {s.name: scene_spec(s) for s in resolve_scenes(scenes)}
+    names = list(specs)
+    env_kwargs = {"scenes": list(specs.values()), "max_steps": int(max_steps),
+                  "observe_rgb": bool(rgb), "image_size": int(image_size),
+                  "visibility_update": visibility_update}
     env = gym.make(ENV_ID, **env_kwargs)
     written = skipped = 0
     files, steps, recalls = [], [], []
@@ -211,9 +289,10 @@ def generate(scenes: Any = "train", per_scene: int = 10, out: str | os.PathLike 
         tseed = trajectory_seed(seed, name, i)
         # The episode depends on its own scene only: record that one (a later run with
         # another scene list then still finds, and keeps, this file).
-        file_kwargs = {**env_kwargs, "scenes": [name]}
+        file_kwargs = {**env_kwargs, "scenes": [specs[name]]}
         files.append(str(path))
-        if resume and _matches(path, name, i, tseed, file_kwargs):
+        if resume and _matches(path, name, i, tseed, file_kwargs,
+                               env.unwrapped.observation_space):
             skipped += 1
             bar.set_postfix(skipped=skipped)
             continue
@@ -244,8 +323,11 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--image-size", type=int, default=224)
     parser.add_argument("--visibility-update", choices=VISIBILITY_MODES, default="every_step")
     args = parser.parse_args(argv)
-    if args.per_scene < 1:
-        parser.error("--per-scene must be ≥ 1")
+    for flag, value, least in (("--per-scene", args.per_scene, 1), ("--seed", args.seed, 0),
+                               ("--max-steps", args.max_steps, 1),
+                               ("--image-size", args.image_size, 1)):
+        if value < least:
+            parser.error(f"{flag} {value}: expected an integer ≥ {least}")
     summary = generate(args.scenes[0] if len(args.scenes) == 1 else args.scenes,
                        args.per_scene, args.out, args.seed, args.max_steps, args.resume,
                        args.rgb, args.image_size, args.visibility_update)

@@ -51,7 +51,7 @@ from sb3_essgg.imitation.dataset import (
     split_by_trajectory,
 )
 from sb3_essgg.imitation.model import ImitationAgent
-from sb3_essgg.io import atomic_torch_save, atomic_write_json
+from sb3_essgg.io import atomic_torch_save, atomic_write_json, ensure_writable_dir
 
 GRAD_CLIP = 0.5  # thesis Table 8
 #: Config entries that may change on --resume (they do not change what an epoch computes).
@@ -152,11 +152,12 @@ class PretrainConfig:
             kwargs["vision_weights"] = self.vision_weights
         return kwargs
 
-    def recorded(self, demo_files: list[str]) -> dict[str, Any]:
-        """The ``config`` entry of ``metrics.json`` (demo file names instead of the folder)."""
-        return {"demo_files": demo_files, "vision": self.vision, "epochs": self.epochs,
-                "patience": self.patience, "batch_size": self.batch_size, "lr": self.lr,
-                "seed": self.seed, "val_fraction": self.val_fraction,
+    def recorded(self, demo_files: list[str], demo_sha256: list[str]) -> dict[str, Any]:
+        """The ``config`` entry of ``metrics.json``: demo file names and their contents'
+        SHA-256 instead of the folder (so ``--resume`` notices other demos of the same names)."""
+        return {"demo_files": demo_files, "demo_sha256": demo_sha256, "vision": self.vision,
+                "epochs": self.epochs, "patience": self.patience, "batch_size": self.batch_size,
+                "lr": self.lr, "seed": self.seed, "val_fraction": self.val_fraction,
                 "extractor_kwargs": self.extractor_kwargs, "lstm_hidden": self.lstm_hidden,
                 "lstm_layers": self.lstm_layers, "head_hidden": self.head_hidden,
                 "grad_clip": GRAD_CLIP, "device": self.device, "progress": self.progress}
@@ -168,6 +169,7 @@ class _Data(NamedTuple):
     dataset: TrajectoryDataset
     space: spaces.Dict
     names: list[str]  # demo file names, dataset order
+    hashes: list[str]  # SHA-256 of each demo file's bytes, same order
     train_idx: list[int]
     val_idx: list[int]
     train_labels: torch.Tensor  # (steps,) long, expert actions of the training split
@@ -181,7 +183,8 @@ def _load_data(cfg: PretrainConfig) -> _Data:
     space = observation_space_for(trajectories, cfg.vision)
     dataset = TrajectoryDataset(trajectories, space)
     train_idx, val_idx = split_by_trajectory(len(dataset), cfg.val_fraction, cfg.seed)
-    return _Data(dataset, space, [Path(n).name for n in dataset.names], train_idx, val_idx,
+    return _Data(dataset, space, [Path(n).name for n in dataset.names],
+                 [d["sha256"] for d in trajectories], train_idx, val_idx,
                  dataset.subset_labels(train_idx), dataset.subset_labels(val_idx))
 
 
@@ -212,6 +215,13 @@ def _resume(state_path: Path, cfg: PretrainConfig, metrics: dict[str, Any],
     config = metrics["config"]
     old = {k: v for k, v in state["metrics"]["config"].items() if k not in RESUMABLE_CHANGES}
     new = {k: v for k, v in config.items() if k not in RESUMABLE_CHANGES}
+    old_sha, new_sha = old.get("demo_sha256"), new["demo_sha256"]
+    if old_sha is not None and old.get("demo_files") == new["demo_files"] and old_sha != new_sha:
+        changed = [n for n, a, b in zip(new["demo_files"], old_sha, new_sha, strict=True)
+                   if a != b]
+        raise ValueError(f"--resume: {len(changed)} of {len(new_sha)} demo files differ in "
+                         f"content from those {state_path} was trained on (e.g. {changed[:3]});"
+                         " use another --out or drop --resume")
     if old != new:
         diff = sorted(k for k in set(old) | set(new) if old.get(k) != new.get(k))
         raise ValueError(f"--resume: {state_path} was written with other settings ({diff});"
@@ -247,8 +257,7 @@ def _save_best(cfg: PretrainConfig, agent: ImitationAgent, space: spaces.Dict, e
 def pretrain(cfg: PretrainConfig) -> dict[str, Any]:
     """Train, checkpoint and early-stop as described in the module docstring; returns the
     content of ``metrics.json``."""
-    out = Path(cfg.out)
-    out.mkdir(parents=True, exist_ok=True)
+    out = ensure_writable_dir(cfg.out, "--out")  # before any work, not at the first save
     dev = torch.device(cfg.device)
     data = _load_data(cfg)
     weights = class_weights(data.train_labels).to(dev)
@@ -256,7 +265,7 @@ def pretrain(cfg: PretrainConfig) -> dict[str, Any]:
     agent = ImitationAgent(data.space, cfg.extractor_kwargs, cfg.lstm_hidden, cfg.lstm_layers,
                            cfg.head_hidden).to(dev)
     optimizer = torch.optim.Adam([p for p in agent.parameters() if p.requires_grad], lr=cfg.lr)
-    metrics = _initial_metrics(cfg.recorded(data.names), data, weights, out)
+    metrics = _initial_metrics(cfg.recorded(data.names, data.hashes), data, weights, out)
     config = metrics["config"]
     start, bad_epochs = 1, 0
     state_path = out / "state.pt"
