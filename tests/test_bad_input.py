@@ -215,3 +215,59 @@ def test_pretrain_out_is_checked_before_any_work(tmp_path):
     # The demo folder does not exist either: the --out check must come first.
     with pytest.raises(ValueError, match=f"--out '{blocker}/run' is not a writable folder"):
         pretrain(PretrainConfig(tmp_path / "no-demos", blocker / "run", **TINY_PRETRAIN))
+
+
+# -- the vision feature cache ------------------------------------------------------------------
+def _corrupt_cache(path, kind):
+    data = path.read_bytes()
+    if kind in ("empty", "random", "truncated"):
+        path.write_bytes({"empty": b"", "random": np.random.default_rng(0).bytes(len(data)),
+                          "truncated": data[: len(data) // 2]}[kind])
+        return
+    with np.load(path) as npz:
+        arrays = {k: npz[k] for k in npz.files}
+    feats = arrays["features"].copy()
+    if kind == "nan_row":
+        feats[5] = np.nan
+    elif kind == "shifted":
+        feats = np.roll(feats, 1, axis=0)  # same bytes, other poses: only the checksum knows
+    elif kind == "other_shape":
+        feats = feats[:3]
+    arrays["features"] = feats
+    atomic_savez(path, arrays, compressed=False)
+
+
+@pytest.mark.filterwarnings("ignore:ResNet18 ImageNet weights")
+@pytest.mark.parametrize(("kind", "reason"), [
+    ("empty", "is truncated or corrupt"),
+    ("random", "is truncated or corrupt"),
+    ("truncated", "is truncated or corrupt"),
+    ("nan_row", "field 'features' holds 512 NaN or infinite values"),
+    ("shifted", "field 'features' does not match its SHA-256 checksum"),
+    ("other_shape", r"field 'features' has shape \(3, 512\) and dtype float32, expected"),
+])
+def test_vision_cache_file_that_does_not_verify_is_rebuilt_with_a_warning(
+        tmp_path, monkeypatch, kind, reason):
+    from sb3_essgg.features import vision_cache
+    from sb3_essgg.features.vision_cache import VisionFeatureCache
+
+    scene = load_scene("FloorPlan4")
+    truth = np.random.default_rng(1).normal(size=(scene.n_poses, 512)).astype(np.float32)
+    built = []
+    monkeypatch.setattr(VisionFeatureCache, "_compute",
+                        lambda self, s: built.append(s.name) or truth.copy())
+    camera = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False,
+                      image_size=32).unwrapped.camera
+    cache = VisionFeatureCache(camera, cache_dir=tmp_path)
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})
+    cache.features(scene)
+    path = tmp_path / cache.key(scene) / "FloorPlan4.npz"
+    _corrupt_cache(path, kind)
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})
+    with pytest.warns(UserWarning, match=f"vision cache file '{path}'.*{reason}.*; rebuilding it"):
+        feats = cache.features(scene)
+    np.testing.assert_array_equal(feats, truth)
+    assert built == ["FloorPlan4", "FloorPlan4"]
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})
+    np.testing.assert_array_equal(cache.features(scene), truth)  # the rebuilt file verifies
+    assert len(built) == 2

@@ -45,33 +45,19 @@ def test_disk_cache_is_reused_and_keyed_by_render_settings(tmp_path, monkeypatch
 
     monkeypatch.setattr(vision_cache, "_MEMORY", {})  # forget what earlier tests computed
     _env(tmp_path)
-    files = list(tmp_path.rglob("FloorPlan4.npy"))
+    files = list(tmp_path.rglob("FloorPlan4.npz"))
     assert len(files) == 1 and not list(tmp_path.rglob("*.tmp"))
     monkeypatch.setattr(vision_cache, "_MEMORY", {})
     monkeypatch.setattr(VisionFeatureCache, "_compute",
                         lambda self, scene: pytest.fail("recomputed despite the disk cache"))
     env = _env(tmp_path)
-    np.testing.assert_array_equal(env._features["FloorPlan4"], np.load(files[0]))
+    np.testing.assert_array_equal(env._features["FloorPlan4"], np.load(files[0])["features"])
     cam = env.unwrapped.camera
     other = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False,
                      image_size=48).unwrapped.camera
     scene = load_scene("FloorPlan4")
     assert VisionFeatureCache(cam).key(scene) != VisionFeatureCache(other).key(scene)
     assert VisionFeatureCache(cam, seed=1).key(scene) != VisionFeatureCache(cam).key(scene)
-
-
-def test_corrupt_cache_file_is_named(tmp_path, monkeypatch):
-    from sb3_essgg.features import vision_cache
-
-    monkeypatch.setattr(vision_cache, "_MEMORY", {})
-    env = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False, image_size=32)
-    cache = VisionFeatureCache(env.unwrapped.camera, cache_dir=tmp_path)
-    scene = load_scene("FloorPlan4")
-    path = tmp_path / cache.key(scene) / "FloorPlan4.npy"
-    path.parent.mkdir(parents=True)
-    np.save(path, np.zeros((3, 512), np.float32))
-    with pytest.raises(ValueError, match=r"FloorPlan4.npy has shape \(3, 512\)"):
-        cache.features(scene)
 
 
 def test_extractor_uses_cached_features(tmp_path):

@@ -6,9 +6,13 @@ while stepping. :class:`CachedVisionWrapper` adds it as ``rgb_features`` (float3
 drops ``rgb``; :class:`~sb3_essgg.features.ESSGGExtractor` with ``vision="cached"`` then applies
 only its trainable projection.
 
-Files: ``<cache_dir>/<key>/<scene>.npy`` (float32 (n_poses, 512)), written atomically. The key
-hashes the scene file, the render settings (:class:`CameraConfig`) and the weights (the weights
-file's SHA-256, or the seed of the random initialisation), so changing any of them builds anew.
+Files: ``<cache_dir>/<key>/<scene>.npz`` (:data:`CACHE_SCHEMA`: ``features`` float32
+(n_poses, 512), their SHA-256, the key and the scene name), written atomically. The key hashes
+the scene file, the render settings (:class:`CameraConfig`) and the weights (the weights file's
+SHA-256, or the seed of the random initialisation), so changing any of them builds anew. A file
+that does not verify on load (empty, truncated, random bytes, NaN rows, rows changed or shifted
+so the checksum fails, another shape, key or scene) is rebuilt, with a warning naming the file
+and the reason: the features are derived data, so rebuilding loses nothing but time.
 Default ``cache_dir``: ``$ESSGG_CACHE_DIR`` or ``~/.cache/sb3_essgg/vision``.
 """
 
@@ -16,6 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import warnings
 from pathlib import Path
 
 import gymnasium as gym
@@ -29,11 +34,15 @@ from sb3_essgg.features.extractor import (
     imagenet_weights_file,
     resnet18_backbone,
 )
-from sb3_essgg.io import atomic_open
+from sb3_essgg.io import NpzSchema, atomic_savez
 from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
 from sb3_essgg.scenes.scene import Scene
 
 FEATURE_DIM = 512
+#: The cache file format; ``features`` must be finite and match ``sha256``.
+CACHE_SCHEMA = NpzSchema("vision cache file", 1, {"features": ("f", 2), "sha256": ("U", 0),
+                                                  "key": ("U", 0), "scene": ("U", 0)},
+                         finite=("features",))
 _MEMORY: dict[tuple[str, str], np.ndarray] = {}  # (key, scene) -> features, per process
 
 
@@ -99,30 +108,52 @@ class VisionFeatureCache:
         return out
 
     def features(self, scene: Scene) -> np.ndarray:
-        """(n_poses, 512) float32, read-only; computed and saved if not on disk."""
+        """(n_poses, 512) float32, read-only; computed and saved if not on disk (or if the file
+        on disk does not verify: then with a warning naming it and why)."""
         key = self.key(scene)
         cached = _MEMORY.get((key, scene.name))
         if cached is not None:
             return cached
-        path = self.cache_dir / key / f"{scene.name}.npy"
+        path = self.cache_dir / key / f"{scene.name}.npz"
         feats = None
-        if path.is_file():
+        if path.exists():
             try:
-                feats = np.load(path, allow_pickle=False)
-            except (OSError, ValueError) as exc:
-                raise ValueError(f"vision cache file {path} is corrupt ({exc}); delete it to "
-                                 "rebuild") from exc
-            if feats.shape != (scene.n_poses, FEATURE_DIM) or feats.dtype != np.float32:
-                raise ValueError(f"vision cache file {path} has shape {feats.shape} / "
-                                 f"{feats.dtype}, expected ({scene.n_poses}, {FEATURE_DIM}) "
-                                 "float32; delete it to rebuild")
+                feats = self._load_verified(path, key, scene)
+            except ValueError as exc:
+                warnings.warn(f"{exc}; rebuilding it", stacklevel=2)
         if feats is None:
             feats = self._compute(scene)
-            with atomic_open(path, "wb") as fh:
-                np.save(fh, feats)
+            atomic_savez(path, {"features": feats, "sha256": np.array(_array_digest(feats)),
+                                "key": np.array(key), "scene": np.array(scene.name),
+                                "format_version": np.array(CACHE_SCHEMA.version)},
+                         compressed=False)
         feats.setflags(write=False)
         _MEMORY[(key, scene.name)] = feats
         return feats
+
+    @staticmethod
+    def _load_verified(path: Path, key: str, scene: Scene) -> np.ndarray:
+        """The features of a cache file after checking its format, finiteness, shape, key,
+        scene and checksum; ValueError naming the file and what failed otherwise."""
+        arrays = CACHE_SCHEMA.load(path)
+        feats, where = arrays["features"], f"vision cache file {str(path)!r}"
+        expected = (scene.n_poses, FEATURE_DIM)
+        if feats.shape != expected or feats.dtype != np.float32:
+            raise ValueError(f"{where}: field 'features' has shape {feats.shape} and dtype "
+                             f"{feats.dtype}, expected {expected} float32")
+        for field, want in (("key", key), ("scene", scene.name)):
+            if str(arrays[field]) != want:
+                raise ValueError(f"{where}: field {field!r} is {str(arrays[field])!r}, "
+                                 f"expected {want!r}")
+        if _array_digest(feats) != str(arrays["sha256"]):
+            raise ValueError(f"{where}: field 'features' does not match its SHA-256 checksum "
+                             "(rows changed, shifted or damaged)")
+        return feats
+
+
+def _array_digest(a: np.ndarray) -> str:
+    """SHA-256 of an array's bytes (C order)."""
+    return hashlib.sha256(np.ascontiguousarray(a).tobytes()).hexdigest()
 
 
 class CachedVisionWrapper(gym.ObservationWrapper):

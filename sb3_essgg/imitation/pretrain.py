@@ -345,6 +345,8 @@ def config_from_argv(argv: list[str] | None = None) -> PretrainConfig:
         torch.set_num_threads(a.threads)  # fewer than the cores when sharing them
     if a.epochs < 1 or a.patience < 1 or a.batch_size < 1:
         p.error("--epochs, --patience and --batch-size must be ≥ 1")
+    if a.seed < 0:
+        p.error(f"--seed {a.seed}: expected an integer ≥ 0")
     if not 0 < a.val_fraction < 1:
         p.error("--val-fraction must be in (0, 1)")
     fields = {f.name for f in dataclasses.fields(PretrainConfig)} - {"progress"}
