@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Any
 
@@ -69,18 +70,33 @@ def check_compatible(model: Any, env: gym.Env, config: dict[str, Any],
     for key in sorted(set(trained.spaces) | set(given.spaces)):
         a, b = trained.spaces.get(key), given.spaces.get(key)
         if a is None or b is None:
-            problems.append(f"{key!r} only in the {'env' if a is None else 'checkpoint'}")
+            problems.append(f"  {key!r} only in the {'env' if a is None else 'checkpoint'}")
         elif a != b:
-            problems.append(f"{key!r}: checkpoint {a}, env {b}")
+            problems.append(f"  {key!r}: checkpoint {describe_space(a)}, "
+                            f"env {describe_space(b)}")
     if problems:
+        shown = problems[:8] + ([f"  … and {len(problems) - 8} more"] if len(problems) > 8
+                                else [])
         raise ValueError("checkpoint and env observations differ (capacities max_nodes/"
-                         "max_edges, image_size, observe_rgb or the vision wrapper): "
-                         + "; ".join(problems))
+                         "max_edges, image_size, observe_rgb or the vision wrapper):\n"
+                         + "\n".join(shown))
     mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
     now = env.unwrapped.visibility_update
     if mode != now and not allow_visibility_change:
         raise ValueError(f"checkpoint was trained with visibility_update={mode!r}, env uses "
                          f"{now!r}; pass --allow-visibility-change to evaluate it anyway")
+
+
+def describe_space(space: gym.Space) -> str:
+    """A short description of an observation space (a Box's shape, dtype and bounds range,
+    not its bound arrays)."""
+    if isinstance(space, gym.spaces.Box):
+        return (f"Box{space.shape} {space.dtype} in [{space.low.min():g}, "
+                f"{space.high.max():g}]")
+    if isinstance(space, gym.spaces.Discrete):
+        return f"Discrete({space.n})"
+    text = repr(space)
+    return text if len(text) <= 80 else f"{text[:77]}..."
 
 
 def load_model(algo: str, folder: str | Path, exp_id: int = 0, load_best: bool = False,
@@ -99,21 +115,40 @@ def load_model(algo: str, folder: str | Path, exp_id: int = 0, load_best: bool =
 
 
 def load_checkpoint(algo_class: Any, path: str | Path, device: str = "cpu") -> Any:
-    """``algo_class.load(path)`` without re-reading an imitation ``pretrained_encoder``.
+    """``algo_class.load(path)`` after checking the zip, without re-reading an imitation
+    ``pretrained_encoder``.
 
-    A model warm-started with ``ESSGGExtractor(pretrained_encoder=FILE)`` keeps FILE in its
-    saved ``policy_kwargs``; SB3 would rebuild the extractor from it (and fail once FILE has
-    moved) only for the saved weights to overwrite it. The kwarg is dropped for loading.
+    The zip must be whole (every member passes its CRC-32 check) and hold an SB3 ``data``
+    member saved by ``algo_class`` (:func:`check_saved_class`), else a ValueError names the file
+    and what is wrong. A model warm-started with ``ESSGGExtractor(pretrained_encoder=FILE)``
+    keeps FILE in its saved ``policy_kwargs``; SB3 would rebuild the extractor from it (and fail
+    once FILE has moved) only for the saved weights to overwrite it. The kwarg is dropped for
+    loading.
     """
     import zipfile
+    import zlib
 
     from stable_baselines3.common.save_util import json_to_data
 
+    where = f"checkpoint {str(path)!r}"
     try:
         with zipfile.ZipFile(path) as zf:
+            damaged = zf.testzip()  # reads every member and checks its CRC-32
+            if damaged is not None:
+                raise ValueError(f"{where} is corrupt: member {damaged!r} fails its CRC-32 "
+                                 "check (damaged after it was written; restore or retrain it)")
             data = json_to_data(zf.read("data").decode())
-    except (OSError, KeyError, zipfile.BadZipFile, ValueError) as err:
-        raise ValueError(f"checkpoint {str(path)!r} is not an SB3 model zip: {err}") from err
+    except zipfile.BadZipFile as err:
+        raise ValueError(f"{where} is not a readable zip file ({err}): truncated, or not an "
+                         "SB3 model") from err
+    except (zlib.error, EOFError) as err:
+        raise ValueError(f"{where} is corrupt: a member does not decompress ({err})") from err
+    except KeyError as err:
+        raise ValueError(f"{where} has no 'data' member: truncated, or not an SB3 model zip"
+                         ) from err
+    except (OSError, UnicodeDecodeError) as err:
+        raise ValueError(f"{where} cannot be read: {err}") from err
+    check_saved_class(algo_class, data, where)
     custom: dict[str, Any] = {}
     kwargs = data.get("policy_kwargs") or {}
     fe_kwargs = kwargs.get("features_extractor_kwargs") or {}
@@ -121,3 +156,69 @@ def load_checkpoint(algo_class: Any, path: str | Path, device: str = "cpu") -> A
         custom["policy_kwargs"] = {**kwargs, "features_extractor_kwargs": {
             **fe_kwargs, "pretrained_encoder": None}}
     return algo_class.load(path, device=device, custom_objects=custom)
+
+
+def _saved_attributes(algo_class: Any, policy: Any) -> set[str] | None:
+    """Attribute names an ``algo_class`` model saves in its zip's ``data`` (those its
+    constructor sets, as in ``algo_class.load``), or None if it cannot be built that way."""
+    import warnings
+
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            model = algo_class(policy=policy, env=None, _init_setup_model=False)
+    except Exception:  # noqa: BLE001  (a class that needs more to be built is no candidate)
+        return None
+    return set(vars(model)) - set(model._excluded_save_params())
+
+
+def _policy_distance(algo_class: Any, policy: type) -> float:
+    """How far up ``policy``'s MRO the nearest of ``algo_class``'s policy aliases is (0: one
+    of them exactly; inf: none)."""
+    mro = policy.__mro__
+    return min((mro.index(a) for a in algo_class.policy_aliases.values() if a in mro),
+               default=math.inf)
+
+
+def check_saved_class(algo_class: Any, data: dict[str, Any], where: str) -> None:
+    """Refuse ``data`` (a zip's deserialised ``data`` member) that another algorithm saved.
+
+    SB3 zips do not name their algorithm, but ``data`` holds the model's attributes, each
+    algorithm sets its own (PPO: ``clip_range``, ``n_epochs``, …), and the policy class is
+    one of its algorithm's policies. The data must hold every attribute ``algo_class`` sets,
+    and no other registered algorithm (rl-zoo's and sb3_essgg's) whose attributes it holds may
+    explain it better: more of its attributes, or the same with a nearer policy class. A
+    ValueError names the algorithm that saved it.
+    """
+    from rl_zoo3 import ALGOS
+
+    from sb3_essgg.zoo import ZOO_ALGOS
+
+    policy = data.get("policy_class")
+    wanted = _saved_attributes(algo_class, policy) if isinstance(policy, type) else None
+    if wanted is None:
+        return  # nothing to compare with
+    keys = set(data)
+
+    def score(cls: Any, attrs: set[str]) -> tuple[int, float]:
+        return len(attrs), -_policy_distance(cls, policy)
+
+    fits: dict[Any, tuple[str, set[str]]] = {}
+    for name, cls in {**ALGOS, **ZOO_ALGOS}.items():
+        attrs = wanted if cls is algo_class else _saved_attributes(cls, policy)
+        if attrs is not None and attrs <= keys:
+            fits.setdefault(cls, (name, attrs))
+    missing = sorted(wanted - keys)
+    saver = max(fits, key=lambda c: score(c, fits[c][1]), default=None)
+    if not missing and (saver is None or score(saver, fits[saver][1])
+                        <= score(algo_class, wanted)):
+        return
+    if missing:
+        why = f"its data lacks {missing}"
+    elif fits[saver][1] != wanted:
+        why = (f"its data has {sorted(fits[saver][1] - wanted)}, which "
+               f"{algo_class.__name__} does not set")
+    else:
+        why = f"its policy {policy.__name__} is not one of {algo_class.__name__}'s"
+    hint = f"; it was saved by {saver.__name__} (--algo {fits[saver][0]})" if saver else ""
+    raise ValueError(f"{where} was not saved by {algo_class.__name__}: {why}{hint}")

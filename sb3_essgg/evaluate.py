@@ -31,7 +31,7 @@ from tqdm import tqdm
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_mean_length
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
-from sb3_essgg.io import atomic_open, atomic_write_json
+from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir
 from sb3_essgg.metrics import aggregate, recall_curve
 
 
@@ -155,9 +155,29 @@ def _parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _parse(argv: list[str] | None) -> argparse.Namespace:
+    """Parsed flags; out-of-range numbers and an ``--out`` that cannot be written are argparse
+    errors here, before any episode runs."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    for flag, value, least in (("--episodes", args.episodes, 1), ("--seed", args.seed, 0),
+                               ("--max-steps", args.max_steps, 1), ("--plots", args.plots, 0),
+                               ("--exp-id", args.exp_id, 0), ("--spin-steps", args.spin_steps, 0)):
+        if value < least:
+            parser.error(f"{flag} {value}: expected an integer ≥ {least}")
+    if not 0.0 <= args.stop_prob <= 1.0:
+        parser.error(f"--stop-prob {args.stop_prob}: expected a probability in [0, 1]")
+    if args.out is not None:
+        try:
+            ensure_writable_dir(args.out, "--out")
+        except ValueError as exc:
+            parser.error(str(exc))
+    return args
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     """Results as ``{mode: {label: {"agent", "summary", "recall_curve"}}}``."""
-    args = _parser().parse_args(argv)
+    args = _parse(argv)
     scenes = args.scenes[0] if len(args.scenes) == 1 else args.scenes
     config: dict[str, Any] = {"env_kwargs": {"observe_rgb": False}}
     if args.algo:

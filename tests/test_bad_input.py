@@ -271,3 +271,92 @@ def test_vision_cache_file_that_does_not_verify_is_rebuilt_with_a_warning(
     monkeypatch.setattr(vision_cache, "_MEMORY", {})
     np.testing.assert_array_equal(cache.features(scene), truth)  # the rebuilt file verifies
     assert len(built) == 2
+
+
+# -- checkpoints and the evaluation CLI ----------------------------------------------------------
+@pytest.fixture(scope="module")
+def cartpole_zips(tmp_path_factory):
+    """Tiny A2C and PPO checkpoints (the checks are about the zip, not the env)."""
+    from stable_baselines3 import A2C, PPO
+
+    folder = tmp_path_factory.mktemp("zips")
+    env = gym.make("CartPole-v1")
+    A2C("MlpPolicy", env, n_steps=8, seed=0).save(folder / "a2c.zip")
+    PPO("MlpPolicy", env, n_steps=8, batch_size=8, seed=0).save(folder / "ppo.zip")
+    return folder
+
+
+def test_checkpoint_layout_mismatch_names_keys_and_shapes_in_a_few_lines():
+    from types import SimpleNamespace
+
+    from sb3_essgg.checkpoints import check_compatible
+
+    trained = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False)
+    model = SimpleNamespace(observation_space=trained.observation_space)
+    env = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False, max_nodes=128)
+    with pytest.raises(ValueError) as err:
+        check_compatible(model, env, {"env_kwargs": {}})
+    text = str(err.value)
+    assert len(text) < 1500 and len(text.splitlines()) <= 10
+    assert ("'gssg_node_features': checkpoint Box(96, 4) float32 in [-50, 50], env Box(128, 4) "
+            "float32 in [-50, 50]") in text
+    assert "'lssg_edge_index': checkpoint Box(2, 192) int64 in [0, 95]" in text
+
+
+def test_corrupt_or_truncated_checkpoint_says_so(cartpole_zips, tmp_path):
+    import zipfile
+
+    from stable_baselines3 import A2C
+
+    from sb3_essgg.checkpoints import load_checkpoint
+
+    data = bytearray((cartpole_zips / "a2c.zip").read_bytes())
+    info = zipfile.ZipFile(cartpole_zips / "a2c.zip").getinfo("policy.pth")
+    start = info.header_offset + 30 + len(info.filename) + len(info.extra)
+    data[start + info.compress_size // 2] ^= 0xFF  # one byte inside policy.pth's data
+    (tmp_path / "crc.zip").write_bytes(bytes(data))
+    with pytest.raises(ValueError, match=f"checkpoint '{tmp_path / 'crc.zip'}' is corrupt: "
+                                         "(member 'policy.pth' fails its CRC-32 check|a member "
+                                         "does not decompress)"):
+        load_checkpoint(A2C, tmp_path / "crc.zip")
+    (tmp_path / "cut.zip").write_bytes(bytes(data[:1000]))
+    with pytest.raises(ValueError, match="'.*cut.zip' is not a readable zip file .*truncated"):
+        load_checkpoint(A2C, tmp_path / "cut.zip")
+
+
+def test_checkpoint_of_another_algorithm_is_refused(cartpole_zips, tmp_path):
+    from stable_baselines3 import A2C, PPO
+
+    from sb3_essgg.checkpoints import load_checkpoint, load_model
+
+    run = tmp_path / "logs" / "ppo" / "ESSGG-v0_1"
+    run.mkdir(parents=True)
+    shutil.copy(cartpole_zips / "a2c.zip", run / "ESSGG-v0.zip")  # an a2c run under ppo/
+    with pytest.raises(ValueError, match=r"ESSGG-v0.zip' was not saved by PPO: its data lacks "
+                                         r"\['batch_size', 'clip_range', .*; it was saved by A2C "
+                                         r"\(--algo a2c\)"):
+        load_model("ppo", tmp_path / "logs")
+    with pytest.raises(ValueError, match=r"was not saved by A2C: its data has \['batch_size'.*"
+                                         r"saved by PPO \(--algo ppo\)"):
+        load_checkpoint(A2C, cartpole_zips / "ppo.zip")
+    assert isinstance(load_checkpoint(PPO, cartpole_zips / "ppo.zip"), PPO)
+    assert isinstance(load_checkpoint(A2C, cartpole_zips / "a2c.zip"), A2C)
+
+
+@pytest.mark.parametrize(("flags", "message"), [
+    (["--episodes", "0"], "--episodes 0: expected an integer ≥ 1"),
+    (["--seed", "-1"], "--seed -1: expected an integer ≥ 0"),
+    (["--out", "{blocker}/eval"], "--out '{blocker}/eval' is not a writable folder"),
+])
+def test_evaluate_flags_fail_before_any_episode(tmp_path, monkeypatch, capsys, flags, message):
+    from sb3_essgg import evaluate
+
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    monkeypatch.setattr(evaluate, "run_episodes",
+                        lambda *a, **k: pytest.fail("episodes ran before the flags were checked"))
+    with pytest.raises(SystemExit) as exit_info:
+        evaluate.main(["--agent", "random", "--scenes", "FloorPlan4",
+                       *[f.format(blocker=blocker) for f in flags]])
+    assert exit_info.value.code == 2
+    assert message.format(blocker=blocker) in capsys.readouterr().err
