@@ -194,7 +194,7 @@ def test_shipped_cached_vision_config_trains_through_train_py(tmp_path, monkeypa
     proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=600,
                           env=env)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
-    assert [p.name for p in cache.rglob("*.npy")] == ["FloorPlan4.npy"]
+    assert [p.name for p in cache.rglob("*.npz")] == ["FloorPlan4.npz"]
     run = experiment_dir(tmp_path / "logs", "a2c")
     config = (run / "ESSGG-v0" / "config.yml").read_text()
     assert "CachedVisionWrapper" in config and "cached" in config

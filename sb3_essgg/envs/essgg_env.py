@@ -18,6 +18,7 @@ from sb3_essgg.envs.motion import (
     N_ACTIONS,
     ROTATIONS,
     START_ACTION,
+    checked_pose_index,
     encode_action,
     next_pose,
 )
@@ -215,7 +216,7 @@ class ESSGGEnv(gym.Env):
         else:
             self.scene = self._draw_scene()
         if options.get("pose") is not None:
-            pose_index = _reset_pose_index(self.scene, options["pose"])
+            pose_index = checked_pose_index(self.scene, options["pose"])
         else:
             pose_index = int(self.np_random.integers(self.scene.n_poses))
         self._pose_index = pose_index
@@ -380,29 +381,6 @@ class ESSGGEnv(gym.Env):
             "scene": self.scene.name,
             "pose": self.scene.pose(self._pose_index),
         }
-
-
-def _reset_pose_index(scene: Scene, pose: Any) -> int:
-    """Pose index of a reset ``pose`` = (x, z, heading_deg): finite numbers, x and z on the
-    scene's grid (not snapped to it), a reachable position, a multiple of 90°; else a
-    ValueError saying which part is wrong and what was expected."""
-    expected = "expected (x, z, heading_deg) as three finite numbers"
-    if isinstance(pose, (str, bytes)) or not isinstance(pose, Sequence | np.ndarray):
-        raise ValueError(f"reset pose {pose!r}: {expected}")
-    values = list(pose)
-    if len(values) != 3:
-        raise ValueError(f"reset pose {pose!r} has {len(values)} entries: {expected}")
-    for name, v in zip(("x", "z", "heading_deg"), values, strict=True):
-        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
-            raise ValueError(f"reset pose {pose!r}: {name}={v!r}: {expected}")
-    x, z, heading = (float(v) for v in values)
-    g = scene.grid_size
-    for name, v in (("x", x), ("z", z)):
-        cells = v / g
-        if abs(cells - round(cells)) > 1e-4:  # a hundredth of a millimetre on a 0.25 m grid
-            raise ValueError(f"reset pose {pose!r}: {name}={v} is not on scene {scene.name!r}'s "
-                             f"{g} m grid (expected a multiple of {g}, e.g. {round(cells) * g})")
-    return scene.pose_index(x, z, heading)  # ValueError if unreachable or not a multiple of 90°
 
 
 def _check_numbers(**values: float) -> None:

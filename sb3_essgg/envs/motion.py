@@ -1,11 +1,18 @@
-"""The agent's motion rule on a scene's reachable grid, shared by the env and the expert, and
-the flat encoding of the (move, rotate) actions.
+"""The agent's motion rule on a scene's reachable grid, shared by the env and the expert, the
+flat encoding of the (move, rotate) actions, and the check of poses given by a user.
 
 Cells are integer grid coordinates ``(round(x / 0.25), round(z / 0.25))``; headings are indices
 ``k`` (``90·k`` degrees, AI2-THOR yaw: 0 looks along +z, 90 along +x).
 """
 
 from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
 
 from sb3_essgg.scenes.scene import N_HEADINGS, Scene
 
@@ -50,3 +57,27 @@ def next_pose(scene: Scene, cell: tuple[int, int], heading: int, move: int, rota
         if ok:
             cell = target
     return cell, (heading + ROTATE_DELTA[rotate]) % N_HEADINGS, ok
+
+
+def checked_pose_index(scene: Scene, pose: Any) -> int:
+    """Pose index of a pose given by a user (e.g. ``reset(options={"pose": …})``) =
+    (x, z, heading_deg): finite numbers, x and z on the scene's grid (not snapped to it), a
+    reachable position, a multiple of 90°; else a ValueError saying which part is wrong and
+    what was expected."""
+    expected = "expected (x, z, heading_deg) as three finite numbers"
+    if isinstance(pose, (str, bytes)) or not isinstance(pose, Sequence | np.ndarray):
+        raise ValueError(f"reset pose {pose!r}: {expected}")
+    values = list(pose)
+    if len(values) != 3:
+        raise ValueError(f"reset pose {pose!r} has {len(values)} entries: {expected}")
+    for name, v in zip(("x", "z", "heading_deg"), values, strict=True):
+        if isinstance(v, bool) or not isinstance(v, numbers.Real) or not math.isfinite(v):
+            raise ValueError(f"reset pose {pose!r}: {name}={v!r}: {expected}")
+    x, z, heading = (float(v) for v in values)
+    g = scene.grid_size
+    for name, v in (("x", x), ("z", z)):
+        cells = v / g
+        if abs(cells - round(cells)) > 1e-4:  # 1e-4 of a cell: 0.025 mm on a 0.25 m grid
+            raise ValueError(f"reset pose {pose!r}: {name}={v} is not on scene {scene.name!r}'s "
+                             f"{g} m grid (expected a multiple of {g}, e.g. {round(cells) * g})")
+    return scene.pose_index(x, z, heading)  # ValueError if unreachable or not a multiple of 90°

@@ -65,7 +65,7 @@ class VisionFeatureCache:
         camera: render settings (must equal the env's).
         vision_weights: ResNet18 ImageNet state-dict file; default: torchvision's file in the
             torch cache if present, else a seeded random initialisation (with a warning).
-        cache_dir: where ``.npy`` files live. batch_size: images per ResNet forward.
+        cache_dir: where ``.npz`` files live. batch_size: images per ResNet forward.
         seed: seed of the random initialisation when no weights are found.
     """
 
