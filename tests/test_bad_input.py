@@ -86,8 +86,9 @@ def test_scenes_argument_accepts_split_lists_and_paths_and_names_bad_values(tmp_
 
 # -- reset poses ---------------------------------------------------------------------------------
 @pytest.mark.parametrize(("pose", "message"), [
-    ((-1.05, 1.0, 0), r"x=-1.05 is not on scene 'FloorPlan1'.s 0.25 m grid \(expected a multiple"),
-    ((0.3, 1.0, 0), "x=0.3 is not on scene"),
+    ((-1.05, 1.0, 0), r"x=-1.05 is not on the 0.25 m grid of scene 'FloorPlan1' \(expected a "
+                      r"multiple of 0.25, e.g. -1.0\)"),
+    ((0.3, 1.0, 0), "x=0.3 is not on the 0.25 m grid"),
     ((-1.0, float("nan"), 0), r"z=nan: expected \(x, z, heading_deg\) as three finite numbers"),
     (("a", 1.0, 0), r"x='a': expected \(x, z, heading_deg\)"),
     ("-1,1,0", r"reset pose '-1,1,0': expected \(x, z, heading_deg\)"),

@@ -78,6 +78,7 @@ def checked_pose_index(scene: Scene, pose: Any) -> int:
     for name, v in (("x", x), ("z", z)):
         cells = v / g
         if abs(cells - round(cells)) > 1e-4:  # 1e-4 of a cell: 0.025 mm on a 0.25 m grid
-            raise ValueError(f"reset pose {pose!r}: {name}={v} is not on scene {scene.name!r}'s "
-                             f"{g} m grid (expected a multiple of {g}, e.g. {round(cells) * g})")
+            raise ValueError(f"reset pose {pose!r}: {name}={v} is not on the {g} m grid of "
+                             f"scene {scene.name!r} (expected a multiple of {g}, e.g. "
+                             f"{round(cells) * g})")
     return scene.pose_index(x, z, heading)  # ValueError if unreachable or not a multiple of 90°
