@@ -18,6 +18,7 @@ from sb3_essgg.envs.motion import (
     N_ACTIONS,
     ROTATIONS,
     START_ACTION,
+    checked_pose_index,
     encode_action,
     next_pose,
 )
@@ -216,10 +217,7 @@ class ESSGGEnv(gym.Env):
         else:
             self.scene = self._draw_scene()
         if options.get("pose") is not None:
-            pose = tuple(options["pose"])
-            if len(pose) != 3:
-                raise ValueError(f"reset pose {pose!r}: expected (x, z, heading_deg)")
-            pose_index = self.scene.pose_index(*pose)  # ValueError if not reachable
+            pose_index = checked_pose_index(self.scene, options["pose"])
         else:
             pose_index = int(self.np_random.integers(self.scene.n_poses))
         self._pose_index = pose_index
