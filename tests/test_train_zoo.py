@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import runpy
 import subprocess
 import sys
 from pathlib import Path
@@ -140,19 +141,27 @@ def test_repo_hyperparams_build_and_learn(conf):
     from sb3_essgg.zoo import register_zoo
 
     register_zoo()
-    ns: dict = {}
-    exec(conf.read_text(), ns)
-    hp = dict(ns["hyperparams"]["ESSGG-v0"])
-    # Variants are named <algo>_<variant>.py (a2c_graph, reinforce_transformer, …).
-    algo = ALGOS[max((a for a in ALGOS if conf.stem == a or conf.stem.startswith(f"{a}_")),
-                     key=len)]
+    from rl_zoo3.utils import get_wrapper_class
+
+    from sb3_essgg.features import ESSGGExtractor
+    from sb3_essgg.zoo import CACHED_VISION
+
+    hp = dict(runpy.run_path(str(conf))["hyperparams"]["ESSGG-v0"])
+    # Variants are named <algo>_<variant>.py (a2c_graph, reinforce_transformer, …); the
+    # explorer presets (explorer*.py) are PPO.
+    stem = "ppo" if conf.stem.startswith("explorer") else conf.stem
+    algo = ALGOS[max((a for a in ALGOS if stem == a or stem.startswith(f"{a}_")), key=len)]
     assert hp["monitor_kwargs"]["info_keywords"][0] == "node_recall"  # zoo Monitor CSVs
-    for key in ("n_timesteps", "n_envs", "env_wrapper", "callback", "monitor_kwargs"):
+    wrapper = hp.pop("env_wrapper", None)  # the cached-vision one is tested on its own below
+    wrap = get_wrapper_class({"env_wrapper": wrapper}) if wrapper not in (None,
+                                                                           CACHED_VISION) else None
+    for key in ("n_timesteps", "n_envs", "callback", "monitor_kwargs"):
         hp.pop(key, None)
     env_kwargs = {**hp.pop("env_kwargs"), "scenes": "FloorPlan4"}
     assert env_kwargs["observe_rgb"] is False
     pk = dict(hp.pop("policy_kwargs"))
-    pk["features_extractor_kwargs"] = {"vision": "none", "graph_hidden": 16}
+    if pk.get("features_extractor_class", ESSGGExtractor) is ESSGGExtractor:
+        pk["features_extractor_kwargs"] = {"vision": "none", "graph_hidden": 16}
     pk["net_arch"] = {k: [16] for k in pk.get("net_arch", {"pi": 0, "vf": 0})}
     if "lstm_hidden_size" in pk:
         pk["lstm_hidden_size"] = 16
@@ -164,7 +173,8 @@ def test_repo_hyperparams_build_and_learn(conf):
         hp["n_steps"] = 8
     if "batch_size" in hp:
         hp["batch_size"] = 8
-    model = algo(hp.pop("policy"), gym.make("ESSGG-v0", **env_kwargs), policy_kwargs=pk,
+    env = gym.make("ESSGG-v0", **env_kwargs)
+    model = algo(hp.pop("policy"), wrap(env) if wrap else env, policy_kwargs=pk,
                  device="cpu", seed=0, **hp)
     before = [p.detach().clone() for p in model.policy.parameters()]
     model.learn(16)

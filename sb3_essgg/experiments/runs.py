@@ -88,10 +88,16 @@ class RunSpec:
 
 
 # -- training -----------------------------------------------------------------------------------
-def _zip_steps(path: Path) -> int:
-    """``num_timesteps`` saved in an SB3 model zip."""
-    with zipfile.ZipFile(path) as zf:
-        return int(json.loads(zf.read("data"))["num_timesteps"])
+def _zip_steps(path: Path) -> int | None:
+    """``num_timesteps`` saved in an SB3 model zip; None for a zip that does not read whole
+    (SB3 writes checkpoints in place, so a run killed mid-save leaves a truncated one)."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            if zf.testzip() is not None:
+                return None
+            return int(json.loads(zf.read("data"))["num_timesteps"])
+    except (OSError, zipfile.BadZipFile, KeyError, ValueError):
+        return None
 
 
 def latest_checkpoint(run_dir: Path) -> tuple[Path | None, int]:
@@ -100,13 +106,13 @@ def latest_checkpoint(run_dir: Path) -> tuple[Path | None, int]:
     best: tuple[Path | None, int] = (None, 0)
     for seg in progress["segments"]:
         exp = run_dir / seg["experiment"]
-        candidates = [(p, int(m.group(1))) for p in exp.glob("rl_model_*_steps.zip")
-                      if (m := re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))]
-        final = exp / f"{ENV_ID}.zip"
-        if final.is_file():
-            candidates.append((final, _zip_steps(final)))
-        for path, steps in candidates:
-            if seg["offset"] + steps > best[1]:
+        candidates = [p for p in exp.glob("rl_model_*_steps.zip")
+                      if re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name)]
+        if (exp / f"{ENV_ID}.zip").is_file():
+            candidates.append(exp / f"{ENV_ID}.zip")
+        for path in candidates:
+            steps = _zip_steps(path)
+            if steps is not None and seg["offset"] + steps > best[1]:
                 best = (path, seg["offset"] + steps)
     return best
 
