@@ -225,3 +225,33 @@ def test_shipped_cached_vision_config_trains_through_train_py(tmp_path, monkeypa
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs)
     assert env.action_space.contains(action)
+
+
+@pytest.mark.slow
+def test_plain_rl_zoo_train_with_eval_and_enjoy(tmp_path):
+    """The zoo's own entry points with only --gym-packages sb3_essgg: training with an
+    evaluation env (built from the env's defaults, which match the configs' layout), then
+    the zoo's enjoy and SB3's plain load on gym.make("ESSGG-v0")."""
+    conf = tmp_path / "tiny_a2c.py"
+    conf.write_text(CONF)
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    train = subprocess.run(
+        [sys.executable, "-m", "rl_zoo3.train", "--gym-packages", "sb3_essgg", "--algo", "a2c",
+         "--env", "ESSGG-v0", "--conf-file", str(conf), "-n", "120", "--eval-freq", "60",
+         "--eval-episodes", "2", "-f", str(tmp_path / "logs"), "--seed", "0"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600, env=env)
+    assert train.returncode == 0, train.stdout[-2000:] + train.stderr[-3000:]
+    run = experiment_dir(tmp_path / "logs", "a2c")
+    assert (run / "best_model.zip").is_file() and (run / "evaluations.npz").is_file()
+    enjoy = subprocess.run(
+        [sys.executable, "-m", "rl_zoo3.enjoy", "--gym-packages", "sb3_essgg", "--algo", "a2c",
+         "--env", "ESSGG-v0", "-f", str(tmp_path / "logs"), "-n", "30", "--no-render"],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600, env=env)
+    assert enjoy.returncode == 0, enjoy.stderr[-3000:]
+
+    import gymnasium as gym
+    from stable_baselines3 import A2C
+
+    model = A2C.load(run / "ESSGG-v0.zip", env=gym.make("ESSGG-v0"), device="cpu")
+    obs = model.env.reset()
+    assert model.predict(obs)[0].shape == (1, 2)
