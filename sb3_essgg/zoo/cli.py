@@ -7,7 +7,11 @@
   exists), so ``python train.py --algo a2c --env ESSGG-v0`` trains the shipped A2C;
 * the config's ``env_kwargs`` are also given to the zoo's evaluation env (``--eval-freq``,
   ``-optimize``): rl-zoo3 2.9 copies them only when they come from ``--env-kwargs``, and a
-  default evaluation env has observations the model cannot read.
+  default evaluation env has observations the model cannot read;
+* ``-optimize`` runs the thesis's length-calibrated tuning (:mod:`sb3_essgg.tuning`): its flags
+  (``--seeds-per-trial``, ``--step-penalty-range``, …) are taken out of ``argv`` here and the
+  zoo's ExperimentManager is replaced by :class:`~sb3_essgg.tuning.manager.TuningExperimentManager`
+  (the same outside ``-optimize``, except that ``--trial-id`` also restores the trial's ρ).
 
 Flags are read with :mod:`argparse` like the zoo reads them, so ``--algo=a2c`` and
 ``--conf-file=FILE`` work, and a flag without its value is an argparse error.
@@ -16,6 +20,7 @@ Flags are read with :mod:`argparse` like the zoo reads them, so ``--algo=a2c`` a
 from __future__ import annotations
 
 import argparse
+import functools
 import runpy
 import sys
 from pathlib import Path
@@ -89,14 +94,23 @@ def with_eval_env_kwargs(argv: list[str]) -> list[str]:
 
 def train_main(argv: list[str] | None = None) -> None:
     """``python train.py …``: the zoo's training with this project's algorithms registered."""
-    from rl_zoo3.train import train
+    import rl_zoo3.train as zoo_train
 
+    from sb3_essgg.tuning.manager import TuningExperimentManager
+    from sb3_essgg.tuning.options import split_tuning_argv
     from sb3_essgg.zoo.registration import register_zoo
 
     argv = sys.argv[1:] if argv is None else argv
     register_zoo()  # recurrent_a2c, reinforce: before the zoo builds its --algo choices
-    sys.argv = [sys.argv[0], *with_eval_env_kwargs(with_default_config(argv))]
-    train()
+    # The tuning flags (--seeds-per-trial, …) are ours: removed before the zoo parses argv.
+    zoo_argv, tuning = split_tuning_argv(with_eval_env_kwargs(with_default_config(argv)))
+    sys.argv = [sys.argv[0], *zoo_argv]
+    zoo_manager = zoo_train.ExperimentManager
+    zoo_train.ExperimentManager = functools.partial(TuningExperimentManager, tuning=tuning)
+    try:
+        zoo_train.train()
+    finally:
+        zoo_train.ExperimentManager = zoo_manager
 
 
 def enjoy_main(argv: list[str] | None = None) -> None:
