@@ -24,7 +24,6 @@ import os
 import sys
 import tempfile
 import time
-import warnings
 from pathlib import Path
 from typing import Any
 
@@ -201,10 +200,8 @@ class TuningExperimentManager(ExperimentManager):
         opts = self.tuning
         storage = None
         if self.storage is not None:
-            with warnings.catch_warnings():  # heartbeat_interval is "experimental" in optuna
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-                storage = make_storage(self.storage, opts.heartbeat_interval, opts.grace_period,
-                                       opts.max_retry)
+            storage = make_storage(self.storage, opts.heartbeat_interval, opts.grace_period,
+                                   opts.max_retry)
         print(f"Optimizing {self.algo}: study {self.study_name!r} in "
               f"{redact(self.storage) if self.storage else 'memory'}; sampler {self.sampler}, "
               f"pruner {self.pruner}")

@@ -9,6 +9,7 @@ numbers come from the database, and every worker sees every result.
 from __future__ import annotations
 
 import re
+import warnings
 from pathlib import Path
 
 import optuna
@@ -61,14 +62,16 @@ def make_storage(url: str, heartbeat_interval: int = 60, grace_period: int | Non
             Path(path).parent.mkdir(parents=True, exist_ok=True)
         engine_kwargs = {"connect_args": {"timeout": SQLITE_TIMEOUT_S}}
     try:
-        return RDBStorage(url, engine_kwargs=engine_kwargs, heartbeat_interval=heartbeat_interval,
-                          grace_period=grace,
-                          heartbeat_stale_trial_callback=(
-                              RetryHeartbeatStaleTrialCallback(max_retry=max_retry)
-                              if max_retry > 0 else None))
-    except ModuleNotFoundError as e:
-        raise ModuleNotFoundError(
-            f"--storage {redact(url)!r} needs the database driver {e.name!r}: for PostgreSQL "
+        with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 5
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            retry = RetryHeartbeatStaleTrialCallback(max_retry=max_retry) if max_retry else None
+            return RDBStorage(url, engine_kwargs=engine_kwargs,
+                              heartbeat_interval=heartbeat_interval, grace_period=grace,
+                              heartbeat_stale_trial_callback=retry)
+    except ImportError as e:
+        driver = getattr(e.__cause__, "name", None) or getattr(e, "name", None)
+        raise ImportError(
+            f"--storage {redact(url)!r} needs the database driver {driver!r}: for PostgreSQL "
             "install the extra (pip install -e '.[postgres]') and write the URL as "
             "postgresql+psycopg://USER:PASSWORD@HOST:PORT/DB") from e
 
