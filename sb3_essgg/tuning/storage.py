@@ -8,11 +8,14 @@ numbers come from the database, and every worker sees every result.
 
 from __future__ import annotations
 
+import random
 import re
+import time
 import warnings
 from pathlib import Path
 
 import optuna
+import sqlalchemy.exc
 from optuna.storages import BaseStorage, RDBStorage, RetryHeartbeatStaleTrialCallback
 
 #: ``python train.py -optimize`` without ``--storage`` uses this (under ``-f``).
@@ -62,18 +65,33 @@ def make_storage(url: str, heartbeat_interval: int = 60, grace_period: int | Non
             Path(path).parent.mkdir(parents=True, exist_ok=True)
         engine_kwargs = {"connect_args": {"timeout": SQLITE_TIMEOUT_S}}
     try:
-        with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 5
-            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-            retry = RetryHeartbeatStaleTrialCallback(max_retry=max_retry) if max_retry else None
-            return RDBStorage(url, engine_kwargs=engine_kwargs,
-                              heartbeat_interval=heartbeat_interval, grace_period=grace,
-                              heartbeat_stale_trial_callback=retry)
+        return _rdb_storage(url, engine_kwargs, heartbeat_interval, grace, max_retry)
     except ImportError as e:
         driver = getattr(e.__cause__, "name", None) or getattr(e, "name", None)
         raise ImportError(
             f"--storage {redact(url)!r} needs the database driver {driver!r}: for PostgreSQL "
             "install the extra (pip install -e '.[postgres]') and write the URL as "
             "postgresql+psycopg://USER:PASSWORD@HOST:PORT/DB") from e
+
+
+def _rdb_storage(url: str, engine_kwargs: dict, heartbeat_interval: int, grace: int,
+                 max_retry: int, attempts: int = 5) -> RDBStorage:
+    for attempt in range(attempts):
+        try:
+            with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 5
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                retry = (RetryHeartbeatStaleTrialCallback(max_retry=max_retry)
+                         if max_retry else None)
+                return RDBStorage(url, engine_kwargs=engine_kwargs,
+                                  heartbeat_interval=heartbeat_interval, grace_period=grace,
+                                  heartbeat_stale_trial_callback=retry)
+        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.OperationalError):
+            # Workers started together on a fresh database race to create its schema; the
+            # loser finds it created on the next attempt.
+            if attempt == attempts - 1:
+                raise
+            time.sleep(0.5 + random.random())
+    raise AssertionError("unreachable")
 
 
 def open_study_storage(url: str) -> BaseStorage:
