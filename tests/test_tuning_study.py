@@ -97,7 +97,9 @@ def test_two_trial_study_per_algorithm(algo, tmp_path, env_penalties):
 
 
 def test_study_refuses_another_protocol_and_reports(tmp_path):
-    storage = optimize(tmp_path, "a2c")
+    storage = optimize(tmp_path, "a2c", "--enqueue-defaults")
+    first = optuna.load_study(study_name="a2c", storage=storage).trials[0]
+    assert first.params == {"step_penalty": 0.014, "vf_coef": 1.0, "ent_coef": 0.03}
     with pytest.raises(ValueError, match="another protocol.*n_timesteps: study 64, this run 72"):
         optimize(tmp_path, "a2c", n="72")
     out = tmp_path / "report"
@@ -106,10 +108,12 @@ def test_study_refuses_another_protocol_and_reports(tmp_path):
     study = optuna.load_study(study_name="a2c", storage=storage)
     assert summary["best"]["number"] == study.best_trial.number
     assert summary["counts"]["COMPLETE"] == 2 and summary["table_2_agent"] == "A2C-LSTM"
+    assert summary["baseline"]["number"] == 0 and summary["baseline"]["step_penalty"] == 0.014
     for png in ("history", "importances", "rho_steps"):
         assert (out / f"{png}.png").stat().st_size > 1000, png
     md = (out / "summary.md").read_text()
     assert "| step_penalty |" in md and "Table 2 (A2C-LSTM)" in md and "--trial-id" in md
+    assert "The config's own values (`--enqueue-defaults`, trial 0" in md
     assert json.loads((out / "summary.json").read_text())["study"] == "a2c"
     with pytest.raises(ValueError, match="'nope': not in"):
         report.main(["--storage", storage, "--study-name", "nope", "--out", str(out)])

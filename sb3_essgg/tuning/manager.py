@@ -182,6 +182,8 @@ class TuningExperimentManager(ExperimentManager):
             study.set_user_attr(PROTOCOL_ATTR, mine)
             study.set_user_attr(DEFAULTS_ATTR, self.defaults())
             study.set_user_attr("command", " ".join(sys.orig_argv))
+            if self.tuning.enqueue_defaults:
+                self._enqueue_defaults(study)
             return
         diff = {k: (stored.get(k), mine.get(k)) for k in sorted(set(stored) | set(mine))
                 if stored.get(k) != mine.get(k)}
@@ -189,6 +191,19 @@ class TuningExperimentManager(ExperimentManager):
             lines = "; ".join(f"{k}: study {a!r}, this run {b!r}" for k, (a, b) in diff.items())
             raise ValueError(f"study {study.study_name!r} was run with another protocol "
                              f"({lines}): use another --study-name or the same settings")
+
+    def searched_params(self) -> list[str]:
+        """Names of the params this algorithm's sampler suggests (probed on a scratch trial)."""
+        probe = optuna.create_study().ask()
+        HYPERPARAMS_SAMPLER[self.algo](probe, self.n_actions, self.n_envs,
+                                       {"essgg_search": self.tuning.search})
+        return list(probe.params)
+
+    def _enqueue_defaults(self, study: optuna.Study) -> None:
+        defaults = self.defaults()
+        params = {k: defaults[k] for k in self.searched_params() if defaults.get(k) is not None}
+        study.enqueue_trial(params, user_attrs={"config_defaults": True}, skip_if_exists=True)
+        print(f"enqueued the config's values as the first trial: {params}")
 
     def _worker_sampler(self) -> optuna.samplers.BaseSampler:
         worker = copy.copy(self)

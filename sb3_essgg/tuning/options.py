@@ -32,6 +32,8 @@ class TuningOptions:
     :param heartbeat_interval: seconds between heartbeats of a running trial (RDB storage).
     :param grace_period: seconds without heartbeat before a trial is failed (None: 2 × interval).
     :param max_retry: times a heartbeat-failed trial's params are re-queued.
+    :param enqueue_defaults: a new study's first trial runs the config's own values of the
+        searched parameters (Table 2 for the thesis configs): the baseline of the same protocol.
     """
 
     seeds_per_trial: int = 1
@@ -41,6 +43,7 @@ class TuningOptions:
     heartbeat_interval: int = 60
     grace_period: int | None = None
     max_retry: int = 1
+    enqueue_defaults: bool = False
 
     def __post_init__(self) -> None:
         if self.seeds_per_trial < 1:
@@ -69,6 +72,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--heartbeat-interval", type=int, default=60)
     p.add_argument("--grace-period", type=int, default=None)
     p.add_argument("--max-retry", type=int, default=1)
+    p.add_argument("--enqueue-defaults", action="store_true")
     return p
 
 
@@ -97,7 +101,7 @@ def split_tuning_argv(argv: list[str]) -> tuple[list[str], TuningOptions]:
         search=SearchSpace(SearchSpace.parse_step_penalty(args.step_penalty_range),
                            args.sample_lr),
         heartbeat_interval=args.heartbeat_interval, grace_period=args.grace_period,
-        max_retry=args.max_retry)
+        max_retry=args.max_retry, enqueue_defaults=args.enqueue_defaults)
     zoo, _ = _zoo_parser().parse_known_args(zoo_argv)
     if zoo.optimize:
         if zoo.eval_episodes is None:

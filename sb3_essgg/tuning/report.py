@@ -79,7 +79,8 @@ def trials_frame(study: optuna.Study) -> pd.DataFrame:
         rows.append({"number": t.number, "state": t.state.name, "value": t.value,
                      **{k: v for k, v in t.params.items()},
                      **{k: t.user_attrs.get(k) for k in ATTRS},
-                     "retry_of": t.system_attrs.get("failed_trial")})
+                     "retry_of": t.system_attrs.get("failed_trial"),
+                     "config_defaults": bool(t.user_attrs.get("config_defaults"))})
     return pd.DataFrame(rows)
 
 
@@ -144,9 +145,12 @@ def report(storage: str, study_name: str, out: Path, top_k: int = 10) -> dict[st
     params = [c for c in ("step_penalty", "vf_coef", "ent_coef", "learning_rate")
               if c in df.columns]
     best = done.iloc[0].to_dict() if len(done) else None
+    base = done[done.config_defaults] if len(done) else done
+    baseline = base.iloc[0].to_dict() if len(base) else None
     summary: dict[str, Any] = {"study": study_name, "storage": redact(storage),
                                "protocol": protocol, "table_2_agent": agent, "counts": counts,
-                               "best": best, "config_defaults": defaults}
+                               "best": best, "baseline": baseline,
+                               "config_defaults": defaults}
     notes = []
     for kind in ("history", "importances"):
         note = _optuna_plot(kind, study, out / f"{kind}.png")
@@ -167,6 +171,12 @@ def report(storage: str, study_name: str, out: Path, top_k: int = 10) -> dict[st
                f"Node Recall {best['node_recall']:.3f}, mean steps {best['mean_steps']:.2f}, "
                f"length factor {best['length_factor']:.3f}, wall {best['wall_s']} s.", "",
                markdown_table(pd.DataFrame(rows)), "",
+               *([f"The config's own values (`--enqueue-defaults`, trial "
+                  f"{int(baseline['number'])}, same protocol and seeds): objective "
+                  f"{baseline['value']:.4f}, Node Recall {baseline['node_recall']:.3f}, mean "
+                  f"steps {baseline['mean_steps']:.2f}, rank "
+                  f"{int((done.value > baseline['value']).sum()) + 1} of {len(done)}.", ""]
+                 if baseline is not None else []),
                f"Retrain it: `python train.py --algo {protocol.get('algo', 'A')} --env "
                f"ESSGG-v0 --conf-file hyperparams/{protocol.get('config', 'CONFIG')} --storage "
                f"{redact(storage)} --study-name {study_name} --trial-id {int(best['number'])}`.",
