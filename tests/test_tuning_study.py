@@ -117,3 +117,27 @@ def test_study_refuses_another_protocol_and_reports(tmp_path):
     assert json.loads((out / "summary.json").read_text())["study"] == "a2c"
     with pytest.raises(ValueError, match="'nope': not in"):
         report.main(["--storage", storage, "--study-name", "nope", "--out", str(out)])
+
+
+def test_trial_id_retrains_with_the_trials_rho(tmp_path, capsys):
+    """--trial-id N (0 included, which rl-zoo3 2.9 skips) puts the trial's ρ into the env
+    kwargs and its β into the model."""
+    import yaml
+
+    from sb3_essgg.checkpoints import experiment_dir
+
+    storage = optimize(tmp_path, "a2c", "--enqueue-defaults")
+    study = optuna.load_study(study_name="a2c", storage=storage)
+    conf = tmp_path / "tiny_a2c.py"
+    for number in (0, 1):
+        logs = tmp_path / f"retrain{number}"
+        cli.train_main(["--algo", "a2c", "--env", "ESSGG-v0", "--conf-file", str(conf), "-n",
+                        "8", "-f", str(logs), "--storage", storage, "--study-name", "a2c",
+                        "--trial-id", str(number), "--eval-freq", "-1", "--num-threads", "1"])
+        trial = study.trials[number]
+        assert f"env kwargs from trial {number}: {{'step_penalty': " in capsys.readouterr().out
+        saved = dict(yaml.unsafe_load((experiment_dir(logs, "a2c") / "ESSGG-v0" / "config.yml")
+                                      .read_text()))
+        assert saved["env_kwargs"]["step_penalty"] == trial.params["step_penalty"]
+        assert saved["env_kwargs"]["scenes"] == ["FloorPlan4"]  # the rest of the config kept
+        assert saved["vf_coef"] == trial.params["vf_coef"]
