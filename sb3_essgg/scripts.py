@@ -66,3 +66,8 @@ def pretrain() -> None:
 def compare_warm_start() -> None:
     """``essgg-compare-warm-start``: ``python -m sb3_essgg.imitation.compare``."""
     _main("sb3_essgg.imitation.compare")
+
+
+def tuning_report() -> None:
+    """``essgg-tuning-report``: ``python -m sb3_essgg.tuning.report``."""
+    _main("sb3_essgg.tuning.report")
