@@ -28,6 +28,11 @@ def evaluate() -> None:
     _main("sb3_essgg.evaluate")
 
 
+def tuning_report() -> None:
+    """``essgg-tuning-report``: ``python -m sb3_essgg.tuning.report``."""
+    _main("sb3_essgg.tuning.report")
+
+
 def demo() -> None:
     """``essgg-demo``: ``python -m sb3_essgg.demo``."""
     _main("sb3_essgg.demo")
@@ -66,8 +71,3 @@ def pretrain() -> None:
 def compare_warm_start() -> None:
     """``essgg-compare-warm-start``: ``python -m sb3_essgg.imitation.compare``."""
     _main("sb3_essgg.imitation.compare")
-
-
-def tuning_report() -> None:
-    """``essgg-tuning-report``: ``python -m sb3_essgg.tuning.report``."""
-    _main("sb3_essgg.tuning.report")
