@@ -28,6 +28,11 @@ def evaluate() -> None:
     _main("sb3_essgg.evaluate")
 
 
+def tuning_report() -> None:
+    """``essgg-tuning-report``: ``python -m sb3_essgg.tuning.report``."""
+    _main("sb3_essgg.tuning.report")
+
+
 def demo() -> None:
     """``essgg-demo``: ``python -m sb3_essgg.demo``."""
     _main("sb3_essgg.demo")
