@@ -95,12 +95,12 @@ class VisionFeatureCache:
         return self._backbone
 
     @torch.no_grad()
-    def _compute(self, scene: Scene) -> np.ndarray:
+    def _compute(self, scene: Scene, label: str = "") -> np.ndarray:
         lo, hi = scene.aabb_min, scene.aabb_max
         out = np.empty((scene.n_poses, FEATURE_DIM), dtype=np.float32)
         model = self._model()
         for start in tqdm(range(0, scene.n_poses, self.batch_size), unit="batch",
-                          desc=f"ResNet18 features {scene.name}"):
+                          desc=f"ResNet18 features {label}{scene.name}"):
             poses = range(start, min(start + self.batch_size, scene.n_poses))
             imgs = np.stack([render_view(lo, hi, scene.object_types, *scene.pose(p),
                                          self.camera)[0] for p in poses])
@@ -108,9 +108,10 @@ class VisionFeatureCache:
             out[start:start + len(poses)] = model(imagenet_normalize(x)).numpy()
         return out
 
-    def features(self, scene: Scene) -> np.ndarray:
+    def features(self, scene: Scene, label: str = "") -> np.ndarray:
         """(n_poses, 512) float32, read-only; computed and saved if not on disk (or if the file
-        on disk does not verify: then with a warning naming it and why)."""
+        on disk does not verify: then with a warning naming it and why). ``label`` prefixes
+        the progress bar, e.g. ``"kitchen 3/10 "``."""
         key = self.key(scene)
         cached = _MEMORY.get((key, scene.name))
         if cached is not None:
@@ -123,7 +124,7 @@ class VisionFeatureCache:
             except ValueError as exc:
                 warnings.warn(f"{exc}; rebuilding it", stacklevel=2)
         if feats is None:
-            feats = self._compute(scene)
+            feats = self._compute(scene, label)
             atomic_savez(path, {"features": feats, "sha256": np.array(_array_digest(feats)),
                                 "key": np.array(key), "scene": np.array(scene.name),
                                 "format_version": np.array(CACHE_SCHEMA.version)},
@@ -169,7 +170,9 @@ class CachedVisionWrapper(gym.ObservationWrapper):
         super().__init__(env)
         base = env.unwrapped
         self.cache = VisionFeatureCache(base.camera, vision_weights, cache_dir, batch_size)
-        self._features = {s.name: self.cache.features(s) for s in base.scenes}
+        n = len(base.scenes)
+        self._features = {s.name: self.cache.features(s, f"kitchen {i}/{n} ")
+                          for i, s in enumerate(base.scenes, 1)}
         obs_spaces = {k: v for k, v in env.observation_space.spaces.items() if k != "rgb"}
         obs_spaces["rgb_features"] = spaces.Box(-np.inf, np.inf, (FEATURE_DIM,), np.float32)
         self.observation_space = spaces.Dict(obs_spaces)
