@@ -103,7 +103,7 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
 def test_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     out = tmp_path / "kill"
     args = [sys.executable, "-m", "sb3_essgg.experiments.ablation", "--preset", "smoke",
-            "--out", str(out), "--agents", "a2c_lstm", "--timesteps", "4000", "--no-report"]
+            "--out", str(out), "--agents", "a2c_lstm", "--timesteps", "1500", "--no-report"]
     proc = subprocess.Popen(args, cwd=ROOT, stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL, env={**os.environ, "OMP_NUM_THREADS": "1"})
     run = out / "runs" / "a2c_lstm-every_step-s0"
@@ -113,7 +113,7 @@ def test_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=60)
     _, at_kill = latest_checkpoint(run) if (run / "progress.json").is_file() else (None, 0)
-    assert 200 <= at_kill < 4000, at_kill  # killed mid-training, after a checkpoint
+    assert 200 <= at_kill < 1500, at_kill  # killed mid-training, after a checkpoint
     assert not (run / "result.json").exists()
     done = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=600,
                           env={**os.environ, "OMP_NUM_THREADS": "1"})
@@ -122,7 +122,7 @@ def test_killed_run_resumes_from_its_last_checkpoint(tmp_path):
     assert len(progress["segments"]) == 2
     assert progress["segments"][1]["offset"] == at_kill  # continued, not restarted
     result = json.loads((run / "result.json").read_text())
-    assert result["steps"] >= 4000
+    assert result["steps"] >= 1500
 
 
 @pytest.mark.slow
