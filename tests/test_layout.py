@@ -78,3 +78,19 @@ def test_every_console_script_resolves_and_every_cli_has_one():
     wrapped = (PACKAGE / "scripts.py").read_text()
     assert all(f'"{m}"' in wrapped for m in clis), sorted(m for m in clis
                                                           if f'"{m}"' not in wrapped)
+
+
+def test_every_constructor_argument_of_the_public_classes_is_documented():
+    import inspect
+
+    from sb3_essgg.envs import ESSGGEnv
+    from sb3_essgg.features import ESSGGExtractor
+    from sb3_essgg.policies import SequenceActorCriticPolicy
+    from sb3_essgg.recurrent_a2c import RecurrentA2C
+    from sb3_essgg.reinforce import REINFORCE
+
+    for cls in (ESSGGEnv, ESSGGExtractor, RecurrentA2C, REINFORCE, SequenceActorCriticPolicy):
+        params = [p for p in inspect.signature(cls.__init__).parameters
+                  if p not in ("self", "args", "kwargs")]
+        missing = [p for p in params if f":param {p}:" not in (cls.__doc__ or "")]
+        assert not missing, f"{cls.__name__}: no :param line for {missing}"
