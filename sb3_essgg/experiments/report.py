@@ -10,8 +10,8 @@ Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or bas
 
 * ``recall_after_k_<split>_<rule>.png`` — Node Recall after k steps of every agent and baseline
   (mean over seeds × episodes, ± 95 % CI of the mean);
-* ``training_<rule>.png`` — Node Recall and episode length over training episodes, smoothed
-  over 100 episodes, ± SE across seeds (thesis Figures 18–20, 23);
+* ``training_<rule>.png`` — Node Recall and episode length of the training episodes against
+  env steps, smoothed over 100 episodes, ± SE across seeds (thesis Figures 18–20, 23);
 * ``entropy_<rule>.png`` — policy entropy during training (from TensorBoard);
 * the first episodes' top-down trajectories of each agent are linked from the report.
 
@@ -198,11 +198,13 @@ def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
                 sm = np.stack([pd.Series(r).rolling(w, min_periods=1).mean() for r in rows])
                 mean = sm.mean(axis=0)
                 se = sm.std(axis=0, ddof=1) / np.sqrt(len(sm)) if len(sm) > 1 else 0 * mean
-                x = np.arange(1, n + 1)
+                # env steps at each episode's end, averaged over the seeds' runs
+                x = np.mean([lg["env_step"].to_numpy()[:n] for lg in logs], axis=0)
                 ax.plot(x, mean, label=agent)
                 ax.fill_between(x, mean - se, mean + se, alpha=0.2)
-        axes[0].set(xlabel="training episode", ylabel="Node Recall", ylim=(0, 1.02))
-        axes[1].set(xlabel="training episode", ylabel="episode length (steps)")
+        axes[0].set(xlabel="env steps", ylabel="Node Recall (training episodes)",
+                    ylim=(0, 1.02))
+        axes[1].set(xlabel="env steps", ylabel="episode length (steps)")
         for ax in axes:
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=8)

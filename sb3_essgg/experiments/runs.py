@@ -168,14 +168,19 @@ def train(spec: RunSpec, run_dir: Path, progress_bar: bool = False) -> int:
 
 
 def train_log(run_dir: Path) -> pd.DataFrame:
-    """Per-episode training metrics of all segments in order (Monitor CSVs), with the
-    cumulative env step ``t`` at each episode's end."""
+    """Per-episode training metrics of all segments in the order the episodes ended (the
+    Monitor CSVs of a segment's envs merged by their wall-clock time ``t``), with
+    ``env_step``, the cumulative env steps of all envs at each episode's end (approximate
+    with several envs: the episodes still running are not counted)."""
     frames = []
     for seg in _read_progress(run_dir)["segments"]:
-        for path in sorted((run_dir / seg["experiment"]).glob("*.monitor.csv")):
-            df = pd.read_csv(path, skiprows=1)
-            df["t"] = seg["offset"] + df["l"].cumsum()
-            frames.append(df)
+        parts = [pd.read_csv(path, skiprows=1)
+                 for path in sorted((run_dir / seg["experiment"]).glob("*.monitor.csv"))]
+        if not parts:
+            continue
+        df = pd.concat(parts, ignore_index=True).sort_values("t", kind="stable")
+        df["env_step"] = seg["offset"] + df["l"].cumsum()
+        frames.append(df)
     if not frames:
         raise FileNotFoundError(f"run {run_dir}: no Monitor CSV found")
     return pd.concat(frames, ignore_index=True)
