@@ -181,7 +181,7 @@ def plot_recall_after_k(out: Path, report: Path) -> list[str]:
 
 def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
     """Training curves per rule: Node Recall and length per episode (rolling mean over
-    ``smooth`` episodes), mean ± SE across seeds, against training episodes."""
+    ``smooth`` episodes), mean ± SE across seeds, against env steps."""
     by_rule: dict[str, dict[str, list[pd.DataFrame]]] = {}
     for res in _runs(out):
         log = train_log(out / "runs" / res["run"])
