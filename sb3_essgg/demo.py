@@ -16,6 +16,7 @@ import gymnasium as gym
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, make_agent
 from sb3_essgg.envs.essgg_env import MOVES, ROTATIONS
+from sb3_essgg.io import atomic_write_bytes
 from sb3_essgg.metrics import steps_for_score_1
 
 
@@ -35,7 +36,10 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
     print(f"{args.scene}: start at x={info['pose'][0]} z={info['pose'][1]} "
           f"heading={info['pose'][2]}°, Node Recall {info['node_recall']:.3f}")
     args.out.mkdir(parents=True, exist_ok=True)
-    cv2.imwrite(str(args.out / "first_view.png"), cv2.cvtColor(env.render(), cv2.COLOR_RGB2BGR))
+    ok, png_bytes = cv2.imencode(".png", cv2.cvtColor(env.render(), cv2.COLOR_RGB2BGR))
+    if not ok:
+        raise RuntimeError("PNG encoding of the first view failed")
+    atomic_write_bytes(args.out / "first_view.png", png_bytes.tobytes())
     state, done = None, False
     while not done:
         action, state = agent.predict(obs, state)

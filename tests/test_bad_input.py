@@ -256,7 +256,7 @@ def test_vision_cache_file_that_does_not_verify_is_rebuilt_with_a_warning(
     truth = np.random.default_rng(1).normal(size=(scene.n_poses, 512)).astype(np.float32)
     built = []
     monkeypatch.setattr(VisionFeatureCache, "_compute",
-                        lambda self, s: built.append(s.name) or truth.copy())
+                        lambda self, s, label="": built.append(s.name) or truth.copy())
     camera = gym.make("ESSGG-v0", scenes="FloorPlan4", observe_rgb=False,
                       image_size=32).unwrapped.camera
     cache = VisionFeatureCache(camera, cache_dir=tmp_path)

@@ -49,7 +49,7 @@ def test_disk_cache_is_reused_and_keyed_by_render_settings(tmp_path, monkeypatch
     assert len(files) == 1 and not list(tmp_path.rglob("*.tmp"))
     monkeypatch.setattr(vision_cache, "_MEMORY", {})
     monkeypatch.setattr(VisionFeatureCache, "_compute",
-                        lambda self, scene: pytest.fail("recomputed despite the disk cache"))
+                        lambda self, scene, label="": pytest.fail("recomputed from scratch"))
     env = _env(tmp_path)
     np.testing.assert_array_equal(env._features["FloorPlan4"], np.load(files[0])["features"])
     cam = env.unwrapped.camera

@@ -334,7 +334,7 @@ class ESSGGEnv(gym.Env):
             rgb = np.ascontiguousarray(rgb.transpose(2, 0, 1))
             return rgb, (depth[None] if keep_depth else np.zeros(0, np.float32))
 
-        key = (scene.source or scene.name, pose, self.camera, keep_depth)
+        key = (scene.fingerprint, pose, self.camera, keep_depth)  # content, not path: no stale
         return self._render_cache.get_or_render(key, draw)
 
     def _lssg_arrays(self) -> dict[str, np.ndarray]:

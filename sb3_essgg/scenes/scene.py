@@ -16,6 +16,7 @@ AI2-THOR yaw: 0 looks along +z, 90 along +x) give the pose index ``p * 4 + k``.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import numbers
@@ -288,6 +289,16 @@ class Scene:
     def aabb_max(self) -> np.ndarray:
         """(N, 3) float, upper corner (x, y, z in m) of each object's axis-aligned box."""
         return _freeze(self.aabb_center + self.aabb_size / 2)
+
+    @cached_property
+    def fingerprint(self) -> str:
+        """SHA-256 of the scene's arrays: equal for equal content, whatever file it came from
+        (caches of derived data, e.g. renders, key on it, so a replaced file is not stale)."""
+        digest = hashlib.sha256()
+        for key, value in sorted(self.to_arrays().items()):
+            digest.update(key.encode())
+            digest.update(np.ascontiguousarray(value).tobytes())
+        return digest.hexdigest()
 
     # -- (de)serialisation ---------------------------------------------------------------------
     def to_arrays(self) -> dict[str, np.ndarray]:
