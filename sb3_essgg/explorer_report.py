@@ -33,6 +33,7 @@ import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
 from sb3_essgg.agents import RandomWalkAgent
 from sb3_essgg.checkpoints import check_compatible, make_eval_env, training_config
 from sb3_essgg.evaluate import run_episodes
+from sb3_essgg.metrics import recall_curve
 
 
 def expected_length(stop_prob: float, max_steps: int) -> float:
@@ -178,8 +179,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for split, budget in zip(args.splits, budgets, strict=True):
             recs = evaluate_agent(_baseline(args.baseline, budget), split, args.seeds,
                                   args.episodes, args.max_steps, args.visibility_update)
+            curve = recall_curve([e["recalls"] for r in recs for e in r], args.max_steps)
             results[split] = {args.baseline: {"budget": budget, "pooled": _pooled(recs),
-                                              "per_seed": [summary(r) for r in recs]}}
+                                              "per_seed": [summary(r) for r in recs],
+                                              "recall_after_k_steps": curve.tolist()}}
             _print(split, results[split])
         _atomic_json(args.out / f"{args.baseline}.json", results)
         return results
