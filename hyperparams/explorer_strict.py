@@ -1,4 +1,4 @@
-"""Strict-setting preset: as ``hyperparams/explorer_rho005.py``, but with
+"""Strict-setting preset: as ``hyperparams/explorer.py``, but with
 ``visibility_update="once_per_position"`` (the spin-in-place loophole closed).
 
 ``python train.py --algo ppo --env ESSGG-v0 --conf-file hyperparams/explorer_strict.py -n 1000000

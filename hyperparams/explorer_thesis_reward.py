@@ -7,4 +7,4 @@
 
 from sb3_essgg.explorer_preset import explorer_hyperparams
 
-hyperparams = explorer_hyperparams(rho=0.01, beta=0.1, reward="thesis", augment=False)
+hyperparams = explorer_hyperparams(rho=0.005, beta=0.1, reward="thesis", augment=False)

@@ -18,9 +18,9 @@ REWARD_WRAPPER = "sb3_essgg.envs.explorer_reward.RecallReward"
 REWARDS = ("recall", "thesis")
 
 
-def explorer_hyperparams(rho: float = 0.01, beta: float = 0.1, reward: str = "recall",
+def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "recall",
                          augment: bool = False, radius: int = 16, view_depth: int = 6,
-                         n_timesteps: int = 1_000_000, max_steps: int = 40,
+                         n_timesteps: int = 600_000, max_steps: int = 40,
                          visibility_update: str = "every_step",
                          step_penalty: float = 0.014) -> dict[str, Any]:
     """``{"ESSGG-v0": {...}}`` for the zoo.
