@@ -34,5 +34,17 @@ def main() -> None:
                       f"{cell(oracle[split]['oracle'])} |")
 
 
+def curves() -> None:
+    print("\n| run | env steps | train NR ± CI95 | train steps | test NR ± CI95 | test steps |")
+    print("|---" * 6 + "|")
+    for run in sorted(p for p in HERE.iterdir() if (p / "benchmark.json").is_file()):
+        for row in json.loads((run / "benchmark.json").read_text()).get("curve", []):
+            tr, te = row["train"], row["test"]
+            print(f"| {run.name} | {row['env_steps']} | {tr['node_recall']:.3f} ± "
+                  f"{tr['ci95']:.3f} | {tr['mean_steps']:.2f} | {te['node_recall']:.3f} ± "
+                  f"{te['ci95']:.3f} | {te['mean_steps']:.2f} |")
+
+
 if __name__ == "__main__":
     main()
+    curves()
