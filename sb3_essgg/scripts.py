@@ -84,5 +84,5 @@ def report() -> None:
 
 
 def explorer_report() -> None:
-    """``essgg-explorer-report``: ``python -m sb3_essgg.explorer_report``."""
-    _main("sb3_essgg.explorer_report")
+    """``essgg-explorer-report``: ``python -m sb3_essgg.experiments.explorer_report``."""
+    _main("sb3_essgg.experiments.explorer_report")

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from sb3_essgg.agents import RandomWalkAgent
-from sb3_essgg.explorer_report import expected_length, stop_prob_for_length, summary
+from sb3_essgg.agents.equal_length import expected_length
+from sb3_essgg.agents.equal_length import stop_prob_for_mean_length as stop_prob_for_length
+from sb3_essgg.experiments.explorer_report import summary
 
 
 @pytest.mark.parametrize("length", [1.0, 5.5, 14.04, 25.0, 39.9, 40.0])

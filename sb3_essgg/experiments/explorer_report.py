@@ -20,8 +20,6 @@ stochastic / deterministic is "the agent" is chosen on the **train** kitchens on
 from __future__ import annotations
 
 import argparse
-import json
-import os
 import re
 from pathlib import Path
 from typing import Any
@@ -31,25 +29,11 @@ import numpy as np
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
 from sb3_essgg.agents import RandomWalkAgent
+from sb3_essgg.agents.equal_length import stop_prob_for_mean_length
 from sb3_essgg.checkpoints import check_compatible, make_eval_env, training_config
 from sb3_essgg.evaluate import run_episodes
-
-
-def expected_length(stop_prob: float, max_steps: int) -> float:
-    """E[min(G, T)] of a geometric stop time G with per-step probability ``stop_prob``."""
-    p = float(stop_prob)
-    return float(max_steps) if p == 0.0 else float(-np.expm1(max_steps * np.log1p(-p)) / p)
-
-
-def stop_prob_for_length(mean_steps: float, max_steps: int) -> float:
-    """The p whose capped random walk lasts ``mean_steps`` on average (bisection)."""
-    if not 1.0 <= mean_steps <= max_steps:
-        raise ValueError(f"mean_steps={mean_steps!r}: expected a value in [1, {max_steps}]")
-    lo, hi = 0.0, 1.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if expected_length(mid, max_steps) > mean_steps else (lo, mid)
-    return 0.5 * (lo + hi)
+from sb3_essgg.io import atomic_open, atomic_write_json
+from sb3_essgg.metrics import recall_curve
 
 
 def summary(records: list[dict[str, Any]]) -> dict[str, float]:
@@ -116,16 +100,9 @@ def plot_curve(curve: list[dict[str, Any]], splits: list[str], path: Path) -> No
         ax.grid(alpha=0.3)
         ax.legend()
     fig.tight_layout()
-    tmp = path.with_name(f".{path.name}.tmp.png")
-    fig.savefig(tmp, dpi=110)
+    with atomic_open(path, "wb") as fh:
+        fig.savefig(fh, format="png", dpi=110)
     plt.close(fig)
-    os.replace(tmp, path)
-
-
-def _atomic_json(path: Path, data: Any) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(data, indent=2))
-    os.replace(tmp, path)
 
 
 def _baseline(name: str, budget: int | None) -> Any:
@@ -178,10 +155,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         for split, budget in zip(args.splits, budgets, strict=True):
             recs = evaluate_agent(_baseline(args.baseline, budget), split, args.seeds,
                                   args.episodes, args.max_steps, args.visibility_update)
+            curve = recall_curve([e["recalls"] for r in recs for e in r], args.max_steps)
             results[split] = {args.baseline: {"budget": budget, "pooled": _pooled(recs),
-                                              "per_seed": [summary(r) for r in recs]}}
+                                              "per_seed": [summary(r) for r in recs],
+                                              "recall_after_k_steps": curve.tolist()}}
             _print(split, results[split])
-        _atomic_json(args.out / f"{args.baseline}.json", results)
+        atomic_write_json(args.out / f"{args.baseline}.json", results)
         return results
 
     import torch
@@ -203,14 +182,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 "pooled": _pooled(recs), "per_seed": [summary(r) for r in recs]}
         for label in ("stochastic", "deterministic"):
             length = res[label]["pooled"]["mean_steps"]
-            p = stop_prob_for_length(length, args.max_steps)
+            p = stop_prob_for_mean_length(length, args.max_steps)
             recs = evaluate_agent(lambda env, s, p=p: RandomWalkAgent(stop_prob=p, seed=s),
                                   split, args.seeds, args.episodes, args.max_steps, mode)
             res[f"random_equal_length_{label}"] = {"stop_prob": p, "pooled": _pooled(recs),
                                                    "per_seed": [summary(r) for r in recs]}
         results[split] = res
         _print(split, res)
-        _atomic_json(args.out / "benchmark.json", results)
+        atomic_write_json(args.out / "benchmark.json", results)
     if args.curve:
         curve = []
         for steps, path in _checkpoints(args.run):
@@ -223,7 +202,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             curve.append(row)
             print(row, flush=True)
         results["curve"] = curve
-        _atomic_json(args.out / "benchmark.json", results)
+        atomic_write_json(args.out / "benchmark.json", results)
         plot_curve(curve, args.splits, args.out / "learning_curve.png")
     return results
 
