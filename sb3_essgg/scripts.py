@@ -86,3 +86,8 @@ def report() -> None:
 def explorer_report() -> None:
     """``essgg-explorer-report``: ``python -m sb3_essgg.experiments.explorer_report``."""
     _main("sb3_essgg.experiments.explorer_report")
+
+
+def record_video() -> None:
+    """``essgg-record-video``: ``python record_video.py`` (rl-zoo3 video recording)."""
+    importlib.import_module("sb3_essgg.zoo.cli").record_video_main()

@@ -117,6 +117,12 @@ def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
                            cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert enjoy.returncode == 0, enjoy.stderr[-3000:]
     assert "Mean episode length" in enjoy.stdout
+    video = subprocess.run([sys.executable, str(ROOT / "record_video.py"), "--algo", "a2c",
+                            "--env", "ESSGG-v0", "-f", str(tmp_path / "logs"), "-n", "12",
+                            "-o", str(tmp_path / "videos")],
+                           cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert video.returncode == 0, video.stderr[-3000:]
+    assert list((tmp_path / "videos").glob("*.mp4"))
     base = ["--algo", "a2c", "-f", str(tmp_path / "logs"), "--scenes", "FloorPlan14",
             "--episodes", "1", "--visibility-update", "once_per_pose"]
     with pytest.raises(ValueError, match="trained with visibility_update='every_step'"):

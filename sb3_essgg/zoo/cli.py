@@ -123,3 +123,16 @@ def enjoy_main(argv: list[str] | None = None) -> None:
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]
     enjoy()
+
+
+def record_video_main(argv: list[str] | None = None) -> None:
+    """``python record_video.py …``: the zoo's ``rl_zoo3.record_video`` (which in rl-zoo3 2.9
+    has no ``--gym-packages``) with ``ESSGG-v0`` and this project's algorithms registered."""
+    import runpy
+
+    from sb3_essgg.zoo.registration import register_zoo
+
+    register_zoo(samplers=False)
+    if argv is not None:
+        sys.argv = [sys.argv[0], *argv]
+    runpy.run_module("rl_zoo3.record_video", run_name="__main__")
