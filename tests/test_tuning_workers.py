@@ -85,9 +85,11 @@ def test_killed_worker_trial_fails_by_heartbeat_and_is_retried(tmp_path):
     time.sleep(2)  # mid-trial: it has sent heartbeats
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
-    killed = running[0]
     study = optuna.load_study(study_name="shared", storage=storage(tmp_path))
-    assert study.trials[killed.number].state == TrialState.RUNNING  # stuck until detected
+    # reloaded after the kill: the snapshot above can predate the sampler's suggestions
+    killed = study.trials[running[0].number]
+    assert killed.state == TrialState.RUNNING  # stuck until detected
+    assert set(killed.params) == {"step_penalty", "vf_coef", "ent_coef"}
     time.sleep(4)  # > grace period
     finish(worker(tmp_path, 1200, 1))
     trials = optuna.load_study(study_name="shared", storage=storage(tmp_path)).trials
