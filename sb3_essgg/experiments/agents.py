@@ -7,7 +7,7 @@ and ``enjoy.py`` accept.
 
 The four thesis agents (6.5, Table 2 ρ / β, Table 8 sizes; :mod:`sb3_essgg.zoo.thesis`) and
 the explorers of :mod:`sb3_essgg.zoo.explorer` (``explorer``: ρ 0.01 per step in the recall
-reward; ``explorer_rho005``: ρ 0.005):
+reward; ``explorer_rho005``: ρ 0.005, ``explorer_rho003``: ρ 0.003):
 
 =====================  ===============  ==========================
 name                   zoo algorithm    sequence model
@@ -63,6 +63,7 @@ AGENTS: dict[str, AgentSpec] = {
     # issue 14: SB3 PPO + egocentric memory map + map CNN + recall reward (zoo/explorer.py)
     "explorer": AgentSpec("explorer", "ppo", _explorer(rho=0.01)),
     "explorer_rho005": AgentSpec("explorer_rho005", "ppo", _explorer(rho=0.005)),
+    "explorer_rho003": AgentSpec("explorer_rho003", "ppo", _explorer(rho=0.003)),
 }
 
 
