@@ -56,12 +56,16 @@ def _runs(out: Path) -> list[dict[str, Any]]:
     return [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/result.json"))]
 
 
-def collect(out: Path) -> tuple[pd.DataFrame, dict[tuple[str, str, str, str], list[np.ndarray]]]:
-    """(per-seed means table, {(who, split, rule, for_agent): per-seed recall arrays})."""
-    rows, recalls = [], {}
+def collect(out: Path) -> tuple[pd.DataFrame, dict, dict]:
+    """Every finished table of ``out``, read once: (per-seed means table, {(who, split, rule,
+    for_agent): per-seed recall arrays}, {(split, rule): {label: [(episodes, K + 1) recall
+    after k steps, one per seed]}} of the evaluation tables)."""
+    rows, recalls, curves = [], {}, {}
 
     def add(who: str, split: str, rule: str, seed: int, df: pd.DataFrame, agent: str,
             kind: str) -> None:
+        if not split.startswith("train ("):  # evaluation tables only: no per-step recalls
+            curves.setdefault((split, rule), {}).setdefault(label(who), []).append(curve(df))
         m = {k: float(df[k].mean()) for k in TABLE_METRICS if k != "steps_for_score_1"}
         m["steps_for_score_1"] = m["steps"] / max(1e-6, m["node_recall"])  # eq. 22 on means
         rows.append({"who": who, "agent": agent, "kind": kind, "split": split,
@@ -86,7 +90,7 @@ def collect(out: Path) -> tuple[pd.DataFrame, dict[tuple[str, str, str, str], li
             split, who = path.stem.split("_", 1)
             add(who, split, spec["visibility_update"], spec["seed"], read_table(path), "",
                 who)
-    return pd.DataFrame(rows), recalls
+    return pd.DataFrame(rows), recalls, curves
 
 
 def tables(per_seed: pd.DataFrame) -> pd.DataFrame:
@@ -157,22 +161,9 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot_recall_after_k(out: Path, report: Path) -> list[str]:
-    """One figure per split × rule: recall after k steps of every agent and baseline."""
-    curves: dict[tuple[str, str], dict[str, list[np.ndarray]]] = {}
-    for res in _runs(out):
-        rule = res["spec"]["visibility_update"]
-        for path in sorted((out / "runs" / res["run"] / "eval").glob("*.csv")):
-            split, who = path.stem.split("_", 1)
-            name = res["spec"]["agent"] if who == "agent" else f"{who}@{res['spec']['agent']}"
-            curves.setdefault((split, rule), {}).setdefault(label(name), []).append(
-                curve(read_table(path)))
-    for done in sorted((out / "baselines").glob("*/done.json")):
-        rule = json.loads(done.read_text())["visibility_update"]
-        for path in sorted(done.parent.glob("*.csv")):
-            split, who = path.stem.split("_", 1)
-            curves.setdefault((split, rule), {}).setdefault(BASELINE_LABELS[who], []).append(
-                curve(read_table(path)))
+def plot_recall_after_k(curves: dict, report: Path) -> list[str]:
+    """One figure per split × rule: recall after k steps of every agent and baseline
+    (``curves`` as :func:`collect` returns them)."""
     return [recall_after_k({k: np.concatenate(v) for k, v in by_label.items()},
                            f"{split} kitchens, visibility_update={rule}",
                            report / f"recall_after_k_{split}_{rule}.png")
@@ -246,7 +237,7 @@ def write_report(out: Path) -> Path:
     """Collect every finished run and baseline of ``out`` and write ``out/report/``."""
     out = Path(out)
     report = out / "report"
-    per_seed, recalls = collect(out)
+    per_seed, recalls, curves = collect(out)
     if per_seed.empty:
         raise FileNotFoundError(f"{out}: no finished run or baseline to report")
     write_table(per_seed, report / "results.csv")
@@ -254,7 +245,7 @@ def write_report(out: Path) -> Path:
     if len(verd):
         with atomic_open(report / "verdicts.csv", "w", newline="") as fh:
             verd.to_csv(fh, index=False)
-    figures = plot_recall_after_k(out, report) + plot_training(out, report) \
+    figures = plot_recall_after_k(curves, report) + plot_training(out, report) \
         + plot_entropy(out, report)
     atomic_write_text(report / "report.md", markdown(tab, verd, figures))
     print(f"wrote {report / 'report.md'}")
