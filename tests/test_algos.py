@@ -146,6 +146,30 @@ def test_reinforce_training_replay_equals_rollout(sequence_model: str) -> None:
     assert torch.allclose(entropy, batch.old_entropy, atol=TOL)
 
 
+@pytest.mark.parametrize("on_policy", [True, False])
+def test_reinforce_batches_are_on_policy_with_several_envs(on_policy: bool) -> None:
+    """With 3 envs, episodes are running whenever a batch closes. On-policy batches drop them,
+    so every batch's log-probs, replayed by the parameters about to be updated, equal those
+    acted; carrying them over (``on_policy=False``) leaves steps acted one update earlier."""
+    model = REINFORCE("SequencePolicy", essgg_env(3), n_episodes=2, seed=0, learning_rate=1e-2,
+                      on_policy=on_policy, policy_kwargs=tiny("lstm", critic=False))
+    _, callback = model._setup_learn(10_000, None)
+    stale, skipped = [], 0
+    for _ in range(5):
+        model.collect_rollouts(model.env, callback, model.rollout_buffer, 0)
+        batch = model.rollout_buffer.batch()
+        model.policy.set_training_mode(False)
+        with torch.no_grad():
+            log_prob, _ = model.evaluate_batch(batch)
+        stale.append(not torch.allclose(log_prob, batch.old_log_prob, atol=TOL))
+        skipped += model.rollout_buffer.skipped_steps
+        model.train()
+    if on_policy:
+        assert not any(stale) and skipped > 0
+    else:
+        assert any(stale) and skipped == 0
+
+
 def test_reinforce_batches_complete_episodes_and_normalises_returns() -> None:
     np.testing.assert_allclose(discounted_returns(np.array([1.0, 0.0, 2.0]), 0.5),
                                [1.5, 1.0, 2.0])

@@ -6,9 +6,12 @@ replays the batch of whole episodes from zero memory as one padded sequence batc
 minimises −mean_t(Ĝ_t · log π(a_t|h_t)) − ``ent_coef``·mean_t H, with
 Ĝ = (G − mean(G)) / (std(G) + 1e-8) over all steps of the batch and G_t = Σ_k γ^k r_{t+k}.
 
-With ``n_envs=1`` (the thesis's single worker) every batch is strictly on-policy; with more
-envs, an episode running when the batch closes finishes under the next parameters, so its first
-steps are one update old.
+Batches are strictly on-policy: with ``n_envs=1`` (the thesis's single worker) a batch closes
+exactly when its last episode ends; with more envs the episodes still running when a batch
+closes are dropped at the update (their early steps were acted by the old parameters), and each
+env's next episode starts a fresh one. ``train/skipped_steps`` logs the env steps so dropped
+(they still count in ``num_timesteps``). ``on_policy=False`` keeps the older behaviour: running
+episodes carry into the next batch, their first steps one update old.
 """
 
 from __future__ import annotations
@@ -55,6 +58,8 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
     :param ent_coef: entropy bonus (thesis: 0, plain REINFORCE).
     :param max_grad_norm: gradient-norm clip (thesis: 0.5).
     :param normalize_returns: standardise G over the batch's steps, eq. 8 (thesis: on).
+    :param on_policy: drop the episodes still running when a batch closes, so every batch step
+        was acted by the parameters being updated (only matters with more than one env).
     :param stats_window_size: episodes averaged in the ``rollout/*`` logs (SB3's default 100).
     :param tensorboard_log: TensorBoard log folder, or ``None`` for none.
     :param policy_kwargs: keyword arguments of the policy (see
@@ -74,7 +79,8 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
     def __init__(self, policy: str | type[SequenceActorPolicy], env: GymEnv | str,
                  learning_rate: float | Schedule = 1e-4, n_episodes: int = 10,
                  gamma: float = 0.99, ent_coef: float = 0.0, max_grad_norm: float = 0.5,
-                 normalize_returns: bool = True, stats_window_size: int = 100,
+                 normalize_returns: bool = True, on_policy: bool = True,
+                 stats_window_size: int = 100,
                  tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
                  verbose: int = 0, seed: int | None = None, device: torch.device | str = "auto",
                  _init_setup_model: bool = True) -> None:
@@ -90,12 +96,14 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
                          supported_action_spaces=(spaces.Discrete, spaces.MultiDiscrete))
         self.n_episodes = int(n_episodes)
         self.normalize_returns = normalize_returns
+        self.on_policy = bool(on_policy)
         if _init_setup_model:
             self._setup_model()
 
     def _make_buffer(self) -> EpisodeBuffer:
         return EpisodeBuffer(self.n_episodes, self.observation_space, self.action_space,
-                             device=self.device, gamma=self.gamma, n_envs=self.n_envs)
+                             device=self.device, gamma=self.gamma, n_envs=self.n_envs,
+                             on_policy=self.on_policy)
 
     def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
                          rollout_buffer: EpisodeBuffer, n_rollout_steps: int) -> bool:
@@ -158,6 +166,7 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
         self.logger.record("train/grad_norm", grad_norm)
         self.logger.record("train/batch_episodes", len(batch.lengths))
         self.logger.record("train/batch_steps", int(batch.lengths.sum()))
+        self.logger.record("train/skipped_steps", self.rollout_buffer.skipped_steps)
         self.logger.record("train/return_mean", float(np.mean(batch.episode_returns)))
 
     def learn(self: SelfREINFORCE, total_timesteps: int, callback: MaybeCallback = None,

@@ -141,28 +141,42 @@ class EpisodeBuffer(BaseBuffer):
     complete episodes; ``full`` is set once there are ``buffer_size`` (more may complete on the
     same step: all are kept).
 
+    With ``on_policy=True`` (default) :meth:`reset` also forgets the episodes still running, so
+    a batch holds only episodes that started after the last update: every step of it was acted
+    by the parameters that are about to be updated. Their remaining steps are skipped (counted
+    in ``skipped_steps``); with one env nothing is skipped, since a batch then closes exactly
+    when its episode ends. ``on_policy=False`` carries running episodes into the next batch
+    (their first steps one update old).
+
     :param buffer_size: complete episodes per batch (REINFORCE's ``n_episodes``, N in eq. 8).
     :param observation_space: the env's ``Dict`` observation space.
     :param action_space: the env's action space.
     :param device: device of the tensors handed to training (``"auto"``: CUDA when available).
     :param gamma: discount γ of the Monte-Carlo returns (thesis: 0.99).
     :param n_envs: number of parallel envs.
+    :param on_policy: drop episodes begun before the last :meth:`reset` (see above).
     """
 
     def __init__(self, buffer_size: int, observation_space: spaces.Dict,
                  action_space: spaces.Space, device: torch.device | str = "auto",
-                 gamma: float = 0.99, n_envs: int = 1) -> None:
+                 gamma: float = 0.99, n_envs: int = 1, on_policy: bool = True) -> None:
         if buffer_size < 1:
             raise ValueError(f"buffer_size={buffer_size!r}: expected ≥ 1 episode")
         super().__init__(buffer_size, observation_space, action_space, device, n_envs)
         self.gamma = float(gamma)
         self._open: list[dict[str, list] | None] = [None] * n_envs
         self.complete: list[dict[str, np.ndarray]] = []
+        self.on_policy = bool(on_policy)
+        self.skipped_steps = 0
 
     def reset(self) -> None:
-        """Forget completed episodes (open ones continue into the next batch)."""
+        """Forget completed episodes, and with ``on_policy`` the running ones too (their
+        early steps were acted by parameters the next update no longer has)."""
         super().reset()
         self.complete = []
+        self.skipped_steps = 0
+        if self.on_policy:
+            self._open = [None] * self.n_envs
 
     def size(self) -> int:
         """Number of complete episodes."""
@@ -179,8 +193,9 @@ class EpisodeBuffer(BaseBuffer):
                 self._open[i] = {"obs": [], "actions": [], "rewards": [], "log_prob": [],
                                  "entropy": []}
             ep = self._open[i]
-            if ep is None:
-                continue  # the start of this episode was not recorded
+            if ep is None:  # its start was not recorded, or it began before the last reset
+                self.skipped_steps += 1
+                continue
             ep["obs"].append({k: np.array(v[i]) for k, v in obs.items()})
             ep["actions"].append(np.array(actions[i]).reshape(-1))
             ep["rewards"].append(float(rewards[i]))
