@@ -18,58 +18,18 @@ with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs 
 from __future__ import annotations
 
 import argparse
-from collections import defaultdict
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
 import pandas as pd
-from tqdm import tqdm
 
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_mean_length
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
+from sb3_essgg.experiments.episodes import run_episodes, summarise
 from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir
-from sb3_essgg.metrics import aggregate, mean_and_ci, recall_curves
-
-
-def run_episodes(env: gym.Env, agent: Any, n_episodes: int, seed: int | None = None,
-                 deterministic: bool = False, on_episode: Callable[[gym.Env, dict], None]
-                 | None = None, progress: bool = False) -> list[dict[str, Any]]:
-    """Play ``n_episodes`` with an SB3-style ``agent.predict`` on a single (non-vector) env.
-
-    Returns one record per episode: ``episode_metrics`` entries plus ``scene`` and ``recalls``
-    (Node Recall after 0 … T steps). ``on_episode(env, record)`` runs before the next reset.
-    """
-    records = []
-    for i in tqdm(range(n_episodes), desc="episodes", disable=not progress):
-        obs, info = env.reset(seed=seed if i == 0 else None)
-        recalls, state, start, done = [info["node_recall"]], None, np.ones(1, bool), False
-        while not done:
-            action, state = agent.predict(obs, state=state, episode_start=start,
-                                          deterministic=deterministic)
-            obs, _, terminated, truncated, info = env.step(action)
-            recalls.append(info["node_recall"])
-            start[:] = False
-            done = terminated or truncated
-        record = dict(info["episode_metrics"], scene=info["scene"], recalls=recalls)
-        if on_episode is not None:
-            on_episode(env, record)
-        records.append(record)
-    return records
-
-
-def summarise(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
-    """Aggregated metrics per scene and over all episodes (key ``"overall"``)."""
-    keys = [k for k in records[0] if k not in ("scene", "recalls")]
-    groups: dict[str, list[dict]] = defaultdict(list)
-    for r in records:
-        groups[r["scene"]].append({k: r[k] for k in keys})
-    out = {name: aggregate(eps) for name, eps in sorted(groups.items())}
-    out["overall"] = aggregate([{k: r[k] for k in keys} for r in records])
-    return out
+from sb3_essgg.metrics import mean_and_ci, recall_curves
 
 
 def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mode: str,

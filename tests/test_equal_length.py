@@ -8,7 +8,7 @@ import pytest
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
 from sb3_essgg.agents import RandomWalkAgent, expected_length, stop_prob_for_mean_length
-from sb3_essgg.evaluate import run_episodes
+from sb3_essgg.experiments.episodes import run_episodes
 
 
 def test_formula_inverse_and_limits():

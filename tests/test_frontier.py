@@ -17,7 +17,7 @@ from sb3_essgg.agents import FrontierExplorerAgent, RandomWalkAgent, stop_prob_f
 from sb3_essgg.envs.essgg_env import ESSGGEnv
 from sb3_essgg.envs.graph_state import GraphState
 from sb3_essgg.envs.motion import AHEAD, MOVE_OFFSET
-from sb3_essgg.evaluate import run_episodes
+from sb3_essgg.experiments.episodes import run_episodes
 from sb3_essgg.scenes.catalog import SPLITS
 from sb3_essgg.scenes.scene import Scene
 

@@ -9,7 +9,7 @@ from stable_baselines3.common.env_util import make_vec_env
 
 import sb3_essgg  # noqa: F401
 from sb3_essgg.agents import RandomWalkAgent, SpinThenRandomWalkAgent, make_agent
-from sb3_essgg.evaluate import run_episodes, summarise
+from sb3_essgg.experiments.episodes import run_episodes, summarise
 from sb3_essgg.metrics import aggregate, mean_steps, node_recall, recall_curve, steps_for_score_1
 
 

@@ -11,7 +11,7 @@ from stable_baselines3.common.torch_layers import CombinedExtractor
 from torch import nn
 
 import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
-from sb3_essgg.evaluate import run_episodes
+from sb3_essgg.experiments.episodes import run_episodes
 from sb3_essgg.policies import (
     CachedEncoderLayer,
     LSTMCore,

@@ -1,6 +1,8 @@
-"""Per-episode result tables of an experiment: one CSV row per evaluation episode.
+"""Playing evaluation episodes, and their per-episode result tables (one CSV row per episode).
 
-Columns: ``episode`` (index within the evaluation), ``scene``, the env's
+:func:`run_episodes` plays an SB3-style agent and returns one record per episode,
+:func:`summarise` aggregates them per scene; :func:`play` turns them into a table with the
+columns ``episode`` (index within the evaluation), ``scene``, the env's
 ``episode_metrics`` (``node_recall``, ``steps``, ``edge_recall``,
 ``path_length``, ``move_success_rate``, ``return``) and ``r0 … rT``, the Node Recall after
 k = 0 … T steps (T = the evaluation's step cap; an episode that ended earlier keeps its final
@@ -10,16 +12,57 @@ recall). Files are written atomically, so a table that exists is complete.
 from __future__ import annotations
 
 import re
+from collections import defaultdict
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 import pandas as pd
+from tqdm import tqdm
 
 from sb3_essgg.io import atomic_open
+from sb3_essgg.metrics import aggregate
 
 METRICS = ("node_recall", "steps", "edge_recall", "path_length", "move_success_rate", "return")
+
+
+def run_episodes(env: gym.Env, agent: Any, n_episodes: int, seed: int | None = None,
+                 deterministic: bool = False, on_episode: Callable[[gym.Env, dict], None]
+                 | None = None, progress: bool = False) -> list[dict[str, Any]]:
+    """Play ``n_episodes`` with an SB3-style ``agent.predict`` on a single (non-vector) env.
+
+    Returns one record per episode: ``episode_metrics`` entries plus ``scene`` and ``recalls``
+    (Node Recall after 0 … T steps). ``on_episode(env, record)`` runs before the next reset.
+    """
+    records = []
+    for i in tqdm(range(n_episodes), desc="episodes", disable=not progress):
+        obs, info = env.reset(seed=seed if i == 0 else None)
+        recalls, state, start, done = [info["node_recall"]], None, np.ones(1, bool), False
+        while not done:
+            action, state = agent.predict(obs, state=state, episode_start=start,
+                                          deterministic=deterministic)
+            obs, _, terminated, truncated, info = env.step(action)
+            recalls.append(info["node_recall"])
+            start[:] = False
+            done = terminated or truncated
+        record = dict(info["episode_metrics"], scene=info["scene"], recalls=recalls)
+        if on_episode is not None:
+            on_episode(env, record)
+        records.append(record)
+    return records
+
+
+def summarise(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
+    """Aggregated metrics per scene and over all episodes (key ``"overall"``)."""
+    keys = [k for k in records[0] if k not in ("scene", "recalls")]
+    groups: dict[str, list[dict]] = defaultdict(list)
+    for r in records:
+        groups[r["scene"]].append({k: r[k] for k in keys})
+    out = {name: aggregate(eps) for name, eps in sorted(groups.items())}
+    out["overall"] = aggregate([{k: r[k] for k in keys} for r in records])
+    return out
 
 
 def recall_columns(max_steps: int) -> list[str]:
@@ -40,8 +83,6 @@ def play(env: gym.Env, agent: Any, n_episodes: int, seed: int, max_steps: int,
     and return their table. The starts depend only on ``seed`` and the env's scenes (steps draw
     no randomness), so agents evaluated with one seed face the same episodes. The first
     ``plots`` episodes are drawn top-down into ``plot_dir/episode_<i>.png``."""
-    from sb3_essgg.evaluate import run_episodes
-
     count = [0]
 
     def draw(env_: gym.Env, record: dict[str, Any]) -> None:
