@@ -83,11 +83,6 @@ def report() -> None:
     _main("sb3_essgg.experiments.report")
 
 
-def explorer_report() -> None:
-    """``essgg-explorer-report``: ``python -m sb3_essgg.experiments.explorer_report``."""
-    _main("sb3_essgg.experiments.explorer_report")
-
-
 def record_video() -> None:
     """``essgg-record-video``: ``python record_video.py`` (rl-zoo3 video recording)."""
     importlib.import_module("sb3_essgg.zoo.cli").record_video_main()

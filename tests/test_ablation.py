@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_presets_load_and_plan_every_agent_seed_and_rule():
-    for name in ("thesis", "fast", "smoke", "explorer"):
+    for name in ("thesis", "fast", "smoke", "explorer", "explorer_strict", "explorer_full"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
         rules = preset["visibility_update"]
@@ -78,8 +78,14 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
     assert done.returncode == 0, done.stderr[-3000:]
     report = out / "report"
     for name in ("report.md", "results.csv", "recall_after_k_test_every_step.png",
-                 "training_every_step.png", "verdicts.csv"):
+                 "training_every_step.png", "verdicts.csv", "learning_curve_every_step.png",
+                 "learning_curves.csv"):
         assert (report / name).is_file(), name
+    curves = pd.read_csv(report / "learning_curves.csv")  # every checkpoint of every agent
+    assert set(curves["agent"]) == {a for a in AGENTS if "explorer" not in a}
+    for _, part in curves.groupby("agent"):
+        assert sorted(set(part["env_steps"])) == [100, 200] and len(part) == 4  # × 2 splits
+    assert "## Learning curves" in (report / "report.md").read_text()
     results = pd.read_csv(report / "results.csv")
     thesis_agents = [a for a in AGENTS if "explorer" not in a]
     for agent in thesis_agents:

@@ -13,6 +13,8 @@ Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or bas
 * ``training_<rule>.png`` — Node Recall and episode length of the training episodes against
   env steps, smoothed over 100 episodes, ± SE across seeds (thesis Figures 18–20, 23);
 * ``entropy_<rule>.png`` — policy entropy during training (from TensorBoard);
+* ``learning_curve_<rule>.png`` and ``learning_curves.csv`` — with ``eval.curve_episodes``:
+  every checkpoint's evaluation beside the equal-length random walk (:mod:`.curve`);
 * the first episodes' top-down trajectories of each agent are linked from the report.
 
 Tables: train = the last ``train_window`` training episodes (thesis: 200) for the agents, and
@@ -37,6 +39,11 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from sb3_essgg.experiments.curve import (  # noqa: E402
+    collect_curves,
+    curve_table,
+    plot_learning_curves,
+)
 from sb3_essgg.experiments.episodes import curve, read_table, write_table  # noqa: E402
 from sb3_essgg.experiments.plots import recall_after_k, save_figure  # noqa: E402
 from sb3_essgg.experiments.runs import train_log  # noqa: E402
@@ -136,7 +143,23 @@ def _fmt(row: pd.Series, metric: str) -> str:
     return f"{mean:.3f}" + ("" if pd.isna(std) else f" ± {std:.3f}")
 
 
-def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str]) -> str:
+def _curve_lines(learning: pd.DataFrame) -> list[str]:
+    """The learning-curve table (:func:`~sb3_essgg.experiments.curve.curve_table`)."""
+    if learning.empty:
+        return []
+    lines = ["## Learning curves (evaluation at each checkpoint, mean ± std over seeds)", "",
+             "| agent | rule | split | env steps | seeds | Node Recall | Mean Steps | "
+             "random walk, same length | difference |", "|---|---|---|---|---|---|---|---|---|"]
+    for _, r in curve_table(learning).iterrows():
+        lines.append(f"| {r['agent']} | {r['visibility_update']} | {r['split']} | "
+                     f"{int(r['env_steps'])} | {r['seeds']} | {r['node_recall']:.3f} ± "
+                     f"{r['node_recall_std']:.3f} | {r['steps']:.2f} | {r['random_eq']:.3f} | "
+                     f"{r['diff']:+.3f} ± {r['diff_std']:.3f} |")
+    return lines + [""]
+
+
+def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
+             learning: pd.DataFrame | None = None) -> str:
     lines = ["# Ablation report", ""]
     groups = sorted(tab.groupby(["split", "visibility_update"], sort=False),
                     key=lambda g: (_split_order(g[0][0]), g[0][1]))
@@ -157,6 +180,7 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str]) -> str:
                          f"{r['versus']} | {r['diff']:+.3f} | [{r['ci_low']:+.3f}, "
                          f"{r['ci_high']:+.3f}] | {r['verdict']} |")
         lines.append("")
+    lines += _curve_lines(pd.DataFrame() if learning is None else learning)
     lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
     return "\n".join(lines) + "\n"
 
@@ -245,9 +269,13 @@ def write_report(out: Path) -> Path:
     if len(verd):
         with atomic_open(report / "verdicts.csv", "w", newline="") as fh:
             verd.to_csv(fh, index=False)
+    learning = collect_curves(out, _runs(out))
     figures = plot_recall_after_k(curves, report) + plot_training(out, report) \
         + plot_entropy(out, report)
-    atomic_write_text(report / "report.md", markdown(tab, verd, figures))
+    if not learning.empty:
+        figures += plot_learning_curves(learning, report)
+        write_table(learning, report / "learning_curves.csv")
+    atomic_write_text(report / "report.md", markdown(tab, verd, figures, learning))
     print(f"wrote {report / 'report.md'}")
     return report / "report.md"
 

@@ -10,6 +10,8 @@ A run's folder (``OUT/runs/<run_id>/``)::
     train.log          what the zoo printed
     tb/                TensorBoard logs (losses, policy entropy, essgg/* episode metrics)
     eval/<split>_<who>.csv     per-episode tables (sb3_essgg.experiments.episodes)
+    eval/curve.csv     with ``eval.curve_episodes`` > 0: every checkpoint evaluated
+                       (sb3_essgg.experiments.curve)
     result.json        written last: the run is finished
 
 Resume: a run with ``result.json`` is skipped. Otherwise training continues from the newest
@@ -53,6 +55,9 @@ class EvalConfig:
     # baseline, so that one seed gives them all the same episodes.
     scene_sampling: str = "cycle"
     plots: int = 2  # top-down trajectory PNGs of the first episodes of each agent and split
+    # > 0: every checkpoint is also evaluated with this many episodes per split (learning
+    # curve, sb3_essgg.experiments.curve)
+    curve_episodes: int = 0
 
 
 @dataclass(frozen=True)
@@ -100,21 +105,28 @@ def _zip_steps(path: Path) -> int | None:
         return None
 
 
-def latest_checkpoint(run_dir: Path) -> tuple[Path | None, int]:
-    """(newest checkpoint, total steps trained at it) over the run's training segments."""
-    progress = _read_progress(run_dir)
-    best: tuple[Path | None, int] = (None, 0)
-    for seg in progress["segments"]:
+def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
+    """Every readable checkpoint of the run's training segments as (total steps trained, path),
+    in step order, one per step count (the zoo's ``--save-freq`` files and each segment's final
+    model)."""
+    found: dict[int, Path] = {}
+    for seg in _read_progress(run_dir)["segments"]:
         exp = run_dir / seg["experiment"]
-        candidates = [p for p in exp.glob("rl_model_*_steps.zip")
-                      if re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name)]
+        candidates = sorted(p for p in exp.glob("rl_model_*_steps.zip")
+                            if re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))
         if (exp / f"{ENV_ID}.zip").is_file():
             candidates.append(exp / f"{ENV_ID}.zip")
         for path in candidates:
             steps = _zip_steps(path)
-            if steps is not None and seg["offset"] + steps > best[1]:
-                best = (path, seg["offset"] + steps)
-    return best
+            if steps is not None:
+                found.setdefault(seg["offset"] + steps, path)
+    return sorted(found.items())
+
+
+def latest_checkpoint(run_dir: Path) -> tuple[Path | None, int]:
+    """(newest checkpoint, total steps trained at it) over the run's training segments."""
+    found = checkpoints(run_dir)
+    return (found[-1][1], found[-1][0]) if found else (None, 0)
 
 
 def _read_progress(run_dir: Path) -> dict[str, Any]:
@@ -254,6 +266,9 @@ def execute(spec: RunSpec, out: Path, progress_bar: bool = False) -> dict[str, A
     run_dir.mkdir(parents=True, exist_ok=True)
     steps = train(spec, run_dir, progress_bar)
     summary = evaluate(spec, run_dir)
+    from sb3_essgg.experiments.curve import evaluate_curve
+
+    summary["curve_points"] = len(evaluate_curve(spec, run_dir))
     result = {"run": spec.run_id, "status": "done", "steps": steps, "spec": _spec_dict(spec),
               "summary": summary}
     atomic_write_json(result_path, result)

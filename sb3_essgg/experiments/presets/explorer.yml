@@ -1,13 +1,16 @@
 # Issue 14: the learned explorer (SB3 PPO, egocentric memory map, map CNN, recall reward; see
 # sb3_essgg/zoo/explorer.py) beside the same baselines as the thesis agents: the random walk
 # and the frontier explorer of its own mean length, random-40, spin-then-walk and the oracle.
-# Thesis setting: every_step, 40-step cap, the agent chooses Stop. 3 seeds x 150k env steps
-# (the learning curve of one 600k run flattens after ~100-200k), 100 evaluation episodes per
-# seed and split.
-description: explorer (PPO + map), 3 seeds x 150k steps, 100 eval episodes per split
-agents: [explorer]
+# Thesis setting: every_step, 40-step cap, the agent chooses Stop. 3 seeds x 400k env steps
+# (single-seed curves kept rising on the train kitchens up to ~400k), checkpoints every 50k
+# evaluated for the learning curve, 100 evaluation episodes per seed and split.
+# Choices made on the train kitchens only: rho 0.003 (3 seeds x 150k: train 0.947 vs 0.942 for
+# rho 0.005 and 0.924 for 0.01) and deterministic actions (single-seed runs A, B, D at 400-600k:
+# deterministic >= stochastic on train in all three, results/explorer/README.md).
+description: explorer (PPO + map, rho 0.003), 3 seeds x 400k steps, deterministic, 100 eval episodes
+agents: [explorer_rho003]
 seeds: [0, 1, 2]
-timesteps: 150000
+timesteps: 400000
 visibility_update: [every_step]
 vision: none
 save_freq: 50000
@@ -16,5 +19,6 @@ eval:
   episodes: 100
   max_steps: 40
   splits: [train, test]
-  deterministic: false
+  deterministic: true
   train_window: 200
+  curve_episodes: 100

@@ -22,3 +22,4 @@ eval:
   splits: [train, test]
   deterministic: false
   train_window: 20
+  curve_episodes: 2

@@ -1,0 +1,144 @@
+"""Learning curves on the evaluation kitchens: every saved checkpoint of a run, evaluated like
+its final model, beside the random walk of the same mean length.
+
+On when the preset's ``eval.curve_episodes`` > 0. For each checkpoint of the run (the zoo's
+``rl_model_<k>_steps.zip`` of every training segment and each segment's final model; env steps
+= the segment's offset + k) and each split, the agent plays ``curve_episodes`` episodes from
+``reset(seed=run seed)`` (the same starts for every checkpoint) with the run's
+stochastic/deterministic setting, and the random walk whose expected length equals the
+checkpoint's mean length plays the same starts. One row per (checkpoint, split) goes to
+``eval/curve.csv``: ``env_steps, split, node_recall, node_recall_ci95, steps, random_eq,
+random_eq_ci95`` (95 % CI half-widths over episodes). The file is rewritten atomically after
+each row, so a killed evaluation resumes at the first missing row.
+
+The report (:func:`plot_learning_curves`) draws Node Recall against training env steps per agent
+(mean over seeds, ± SE across seeds) with the equal-length random walk dotted, and tabulates it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from sb3_essgg.experiments.episodes import play, write_table
+from sb3_essgg.metrics import mean_and_ci
+
+if TYPE_CHECKING:
+    from sb3_essgg.experiments.runs import RunSpec
+
+CURVE_COLUMNS = ["env_steps", "split", "node_recall", "node_recall_ci95", "steps", "random_eq",
+                 "random_eq_ci95"]
+
+
+def _mean_ci(values: pd.Series) -> tuple[float, float]:
+    mean, half = mean_and_ci(values.to_numpy(dtype=np.float64)[:, None])
+    return float(mean[0]), float(half[0])
+
+
+def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
+    """Evaluate every checkpoint of ``run_dir`` (see the module docstring); returns the rows
+    of ``eval/curve.csv`` in env-step order. An empty frame when ``curve_episodes`` is 0."""
+    from rl_zoo3 import ALGOS
+
+    from sb3_essgg.checkpoints import load_checkpoint, make_eval_env, training_config
+    from sb3_essgg.experiments.agents import agent_spec
+    from sb3_essgg.experiments.runs import _baseline_env, checkpoints, equal_length_baselines
+    from sb3_essgg.zoo import ZOO_ALGOS, register_zoo
+
+    ev = spec.eval
+    if ev.curve_episodes <= 0:
+        return pd.DataFrame(columns=CURVE_COLUMNS)
+    path = run_dir / "eval" / "curve.csv"
+    df = pd.read_csv(path) if path.is_file() else pd.DataFrame(columns=CURVE_COLUMNS)
+    done = set(zip(df["env_steps"].astype(int), df["split"].astype(str), strict=True))
+    register_zoo(samplers=False)
+    cls = {**ALGOS, **ZOO_ALGOS}[agent_spec(spec.agent).algo]
+    for steps, ckpt in checkpoints(run_dir):
+        todo = [s for s in ev.splits if (steps, s) not in done]
+        if not todo:
+            continue
+        model, config = load_checkpoint(cls, ckpt), training_config(ckpt.parent)
+        for split in todo:
+            env = make_eval_env(config, scenes=split, max_steps=ev.max_steps,
+                                visibility_update=spec.visibility_update,
+                                scene_sampling=ev.scene_sampling)
+            agent = play(env, model, ev.curve_episodes, spec.seed, ev.max_steps,
+                         ev.deterministic)
+            env.close()
+            walk = equal_length_baselines(agent["steps"].mean(), spec.seed,
+                                          ev.max_steps)["random_eq"]
+            env = _baseline_env(split, ev, spec.visibility_update)
+            rand = play(env, walk, ev.curve_episodes, spec.seed, ev.max_steps)
+            env.close()
+            recall, recall_ci = _mean_ci(agent["node_recall"])
+            walk_recall, walk_ci = _mean_ci(rand["node_recall"])
+            row = {"env_steps": steps, "split": split, "node_recall": recall,
+                   "node_recall_ci95": recall_ci, "steps": float(agent["steps"].mean()),
+                   "random_eq": walk_recall, "random_eq_ci95": walk_ci}
+            df = pd.concat([df, pd.DataFrame([row])], ignore_index=True)
+            write_table(df, path)
+    return df.sort_values(["env_steps", "split"], kind="stable").reset_index(drop=True)
+
+
+def collect_curves(out: Path, runs: list[dict[str, Any]]) -> pd.DataFrame:
+    """The ``eval/curve.csv`` rows of the finished ``runs`` (their ``result.json``), with
+    ``agent``, ``seed`` and ``visibility_update`` columns; empty if no run has a curve."""
+    frames = []
+    for res in runs:
+        path = out / "runs" / res["run"] / "eval" / "curve.csv"
+        if path.is_file():
+            spec = res["spec"]
+            frames.append(pd.read_csv(path).assign(agent=spec["agent"], seed=spec["seed"],
+                                                   visibility_update=spec["visibility_update"]))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def curve_table(df: pd.DataFrame) -> pd.DataFrame:
+    """Per agent × rule × split × env steps: mean ± std over seeds of Node Recall, Mean Steps
+    and the equal-length random walk's Node Recall, and their difference."""
+    g = df.assign(diff=df["node_recall"] - df["random_eq"]).groupby(
+        ["agent", "visibility_update", "split", "env_steps"])
+    tab = g.agg(seeds=("seed", "nunique"), node_recall=("node_recall", "mean"),
+                node_recall_std=("node_recall", "std"), steps=("steps", "mean"),
+                random_eq=("random_eq", "mean"), diff=("diff", "mean"),
+                diff_std=("diff", "std"))
+    return tab.fillna(0.0).reset_index()
+
+
+def plot_learning_curves(df: pd.DataFrame, report: Path) -> list[str]:
+    """``learning_curve_<rule>.png``: Node Recall (left) and Mean Steps (right) of each split
+    against training env steps; per agent the mean over seeds ± SE across seeds, the
+    equal-length random walk dotted in the same colour."""
+    import matplotlib.pyplot as plt
+
+    from sb3_essgg.experiments.plots import save_figure
+
+    names = []
+    for rule, by_rule in df.groupby("visibility_update"):
+        splits = sorted(by_rule["split"].unique(), key=lambda s: (s != "train", s))
+        fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+        for (agent, split), part in by_rule.groupby(["agent", "split"]):
+            per_step = part.groupby("env_steps")
+            x = np.array(sorted(part["env_steps"].unique()))
+            style = "-" if split == splits[-1] else "--"
+            label = f"{agent}, {split}"
+            for ax, col in zip(axes, ("node_recall", "steps"), strict=True):
+                mean = per_step[col].mean().to_numpy()
+                se = (per_step[col].std(ddof=1) / np.sqrt(per_step[col].count())).fillna(0)
+                line, = ax.plot(x, mean, style, marker="o", label=label)
+                ax.fill_between(x, mean - se.to_numpy(), mean + se.to_numpy(), alpha=0.15,
+                                color=line.get_color())
+            axes[0].plot(x, per_step["random_eq"].mean().to_numpy(), ":", marker=".",
+                         color=line.get_color(), label=f"random walk, same length ({split})")
+        axes[0].set(xlabel="training env steps", ylabel="Node Recall (evaluation)",
+                    ylim=(0, 1.02))
+        axes[1].set(xlabel="training env steps", ylabel="Mean Steps (evaluation)")
+        for ax in axes:
+            ax.grid(alpha=0.3)
+        axes[0].legend(fontsize=7)
+        fig.suptitle(f"learning curves (mean over seeds ± SE), visibility_update={rule}")
+        names.append(save_figure(fig, report / f"learning_curve_{rule}.png"))
+    return names
