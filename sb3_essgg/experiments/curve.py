@@ -7,7 +7,7 @@ On when the preset's ``eval.curve_episodes`` > 0. For each checkpoint of the run
 ``reset(seed=run seed)`` (the same starts for every checkpoint) with the run's
 stochastic/deterministic setting, and the random walk whose expected length equals the
 checkpoint's mean length plays the same starts. One row per (checkpoint, split) goes to
-``eval/curve.csv``: ``env_steps, split, node_recall, node_recall_ci95, steps, random_eq,
+``curve.csv``: ``env_steps, split, node_recall, node_recall_ci95, steps, random_eq,
 random_eq_ci95`` (95 % CI half-widths over episodes). The file is rewritten atomically after
 each row, so a killed evaluation resumes at the first missing row.
 
@@ -40,7 +40,7 @@ def _mean_ci(values: pd.Series) -> tuple[float, float]:
 
 def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
     """Evaluate every checkpoint of ``run_dir`` (see the module docstring); returns the rows
-    of ``eval/curve.csv`` in env-step order. An empty frame when ``curve_episodes`` is 0."""
+    of ``curve.csv`` in env-step order. An empty frame when ``curve_episodes`` is 0."""
     from rl_zoo3 import ALGOS
 
     from sb3_essgg.checkpoints import load_checkpoint, make_eval_env, training_config
@@ -51,7 +51,7 @@ def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
     ev = spec.eval
     if ev.curve_episodes <= 0:
         return pd.DataFrame(columns=CURVE_COLUMNS)
-    path = run_dir / "eval" / "curve.csv"
+    path = run_dir / "curve.csv"
     df = pd.read_csv(path) if path.is_file() else pd.DataFrame(columns=CURVE_COLUMNS)
     done = set(zip(df["env_steps"].astype(int), df["split"].astype(str), strict=True))
     register_zoo(samplers=False)
@@ -84,11 +84,11 @@ def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
 
 
 def collect_curves(out: Path, runs: list[dict[str, Any]]) -> pd.DataFrame:
-    """The ``eval/curve.csv`` rows of the finished ``runs`` (their ``result.json``), with
+    """The ``curve.csv`` rows of the finished ``runs`` (their ``result.json``), with
     ``agent``, ``seed`` and ``visibility_update`` columns; empty if no run has a curve."""
     frames = []
     for res in runs:
-        path = out / "runs" / res["run"] / "eval" / "curve.csv"
+        path = out / "runs" / res["run"] / "curve.csv"
         if path.is_file():
             spec = res["spec"]
             frames.append(pd.read_csv(path).assign(agent=spec["agent"], seed=spec["seed"],

@@ -10,7 +10,7 @@ A run's folder (``OUT/runs/<run_id>/``)::
     train.log          what the zoo printed
     tb/                TensorBoard logs (losses, policy entropy, essgg/* episode metrics)
     eval/<split>_<who>.csv     per-episode tables (sb3_essgg.experiments.episodes)
-    eval/curve.csv     with ``eval.curve_episodes`` > 0: every checkpoint evaluated
+    curve.csv          with ``eval.curve_episodes`` > 0: every checkpoint evaluated
                        (sb3_essgg.experiments.curve)
     result.json        written last: the run is finished
 
