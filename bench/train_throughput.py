@@ -18,7 +18,10 @@ backward of the same model on the last update's batch (no env, no acting, no opt
 update, limit) with ``ratio_bound_acting_forward`` = limit ÷ (limit + acting forward): the best
 ratio a design that encodes each step once to act and again to learn can reach;
 ``thesis_protocol_min`` = 266k steps (1000 macro-episodes × 10 kitchens) ÷ ``steps_per_s``
-(target ≤ 30 with cached vision) and ``peak_rss_mb``.
+(target ≤ 30 with cached vision) and ``peak_rss_mb``. Issue 15's terms: ``model_work_ms_per_step``
+= the whole policy's acting forward per env step (``ms_per_step.acting_policy``) + the
+update's forward + backward share (``limit_fwd_bwd``); ``overhead_fraction`` = 1 − model work ÷
+measured ms per step (target ≤ 0.15); ``protocol_minutes`` (= ``thesis_protocol_min``).
 """
 
 from __future__ import annotations
@@ -83,7 +86,8 @@ def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
     algo = "recurrent_a2c" if algo == "a2c" else algo
     hp = thesis_hyperparams(algo, sequence_model, vision)
     env = _env(vision, n_envs, scenes, hp["env_kwargs"]["step_penalty"], seed)
-    skip = {"policy", "n_timesteps", "n_envs", "env_kwargs", "env_wrapper", "callback"}
+    skip = {"policy", "n_timesteps", "n_envs", "env_kwargs", "env_wrapper", "callback",
+            "monitor_kwargs"}  # zoo-only keys
     kwargs = {k: v for k, v in hp.items() if k not in skip}
     if reinforce_episodes and algo == "reinforce":
         kwargs["n_episodes"] = reinforce_episodes
@@ -137,6 +141,20 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
         return out
 
     extractor.forward = timed_forward
+    # the whole policy's acting forward (extractor, core, heads, sampling) at the acting batch
+    policy = model.policy
+    act_name = "act" if hasattr(policy, "act") else "forward"
+    act_fn = getattr(policy, act_name)
+    policy_acting = {"s": 0.0}
+
+    def timed_act(*args: Any, **kwargs: Any) -> Any:
+        t = time.perf_counter()
+        out = act_fn(*args, **kwargs)
+        if acting["on"]:
+            policy_acting["s"] += time.perf_counter() - t
+        return out
+
+    setattr(policy, act_name, timed_act)
     for i in range(warmup + iterations):
         before = model.num_timesteps
         acting.update(on=i >= warmup)
@@ -152,6 +170,7 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
             steps += model.num_timesteps - before
             batch.append(_batch_steps(model))
     del extractor.forward
+    delattr(policy, act_name)
     model.policy.set_training_mode(True)
     fb = []
     for _ in range(repeats):
@@ -163,13 +182,21 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
     sps = steps / wall
     limit = _batch_steps(model) / float(np.median(fb))
     act_ms = 1e3 * acting["s"] / steps
+    policy_act_ms = 1e3 * policy_acting["s"] / steps
+    # issue 15's model work: the necessary arithmetic per env step = acting forward + the
+    # update's forward + backward share; everything else (env, buffers, Python, SB3) is overhead
+    model_work_ms = policy_act_ms + 1e3 / limit
     return {
+        "model_work_ms_per_step": round(model_work_ms, 2),
+        "overhead_fraction": round(1 - model_work_ms / (1e3 / sps), 3),
+        "protocol_minutes": round(THESIS_STEPS / sps / 60, 1),
         "steps_per_s": round(sps, 2), "limit_steps_per_s": round(limit, 2),
         "ratio_to_limit": round(sps / limit, 3),
         # per env step: the extractor's forward while acting, the whole rollout, the update,
         # and the limit's forward + backward; the last ratio is the best any implementation
         # that recomputes the features in the update could reach (acting forward only)
         "ms_per_step": {"acting_extractor": round(act_ms, 2),
+                        "acting_policy": round(policy_act_ms, 2),
                         "rollout": round(1e3 * sum(rollout) / steps, 2),
                         "update": round(1e3 * sum(update) / steps, 2),
                         "limit_fwd_bwd": round(1e3 / limit, 2)},
@@ -243,6 +270,8 @@ def main() -> None:
         line = (f"error {r['error']}" if "error" in r else
                 f"{r['steps_per_s']:>7.1f} steps/s  limit {r['limit_steps_per_s']:>7.1f}  "
                 f"ratio {r['ratio_to_limit']:.2f} (bound {r['ratio_bound_acting_forward']:.2f})  "
+                f"model work {r['model_work_ms_per_step']:.2f} ms  "
+                f"overhead {r['overhead_fraction']:.2f}  "
                 f"thesis {r['thesis_protocol_min']:>6.1f} min  "
                 f"{r['peak_rss_mb']} MB")
         print(f"{agent:<22} {line}", file=sys.stderr)

@@ -114,7 +114,7 @@ def plot_learning_curves(df: pd.DataFrame, report: Path) -> list[str]:
     equal-length random walk dotted in the same colour."""
     import matplotlib.pyplot as plt
 
-    from sb3_essgg.experiments.plots import save_figure
+    from sb3_essgg.experiments.plots import save_figure, steps_axis
 
     names = []
     for rule, by_rule in df.groupby("visibility_update"):
@@ -138,6 +138,7 @@ def plot_learning_curves(df: pd.DataFrame, report: Path) -> list[str]:
         axes[1].set(xlabel="training env steps", ylabel="Mean Steps (evaluation)")
         for ax in axes:
             ax.grid(alpha=0.3)
+            steps_axis(ax)
         axes[0].legend(fontsize=7)
         fig.suptitle(f"learning curves (mean over seeds ± SE), visibility_update={rule}")
         names.append(save_figure(fig, report / f"learning_curve_{rule}.png"))

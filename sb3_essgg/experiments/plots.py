@@ -22,6 +22,13 @@ def save_figure(fig: plt.Figure, path: Path) -> str:
     return Path(path).name
 
 
+def steps_axis(ax: plt.Axes) -> None:
+    """Env-step x axis in thousands ("20k"): full numbers overlap at 20k+ steps."""
+    from matplotlib.ticker import FuncFormatter
+
+    ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k"))
+
+
 def recall_after_k(curves: dict[str, np.ndarray], title: str, path: Path) -> str:
     """Node Recall after k = 0 … K steps, one line per label with its 95 % CI band.
 

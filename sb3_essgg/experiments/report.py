@@ -15,7 +15,8 @@ Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or bas
 * ``entropy_<rule>.png`` — policy entropy during training (from TensorBoard);
 * ``learning_curve_<rule>.png`` and ``learning_curves.csv`` — with ``eval.curve_episodes``:
   every checkpoint's evaluation beside the equal-length random walk (:mod:`.curve`);
-* the first episodes' top-down trajectories of each agent are linked from the report.
+* ``trajectories/<agent>_<rule>_<split>.png`` — the first evaluation episode of each agent,
+  top-down (thesis Figures 21–22), copied from its lowest-seed run.
 
 Tables: train = the last ``train_window`` training episodes (thesis: 200) for the agents, and
 evaluation episodes on the training kitchens for the baselines and the verdicts; test = every
@@ -45,7 +46,7 @@ from sb3_essgg.experiments.curve import (  # noqa: E402
     plot_learning_curves,
 )
 from sb3_essgg.experiments.episodes import curve, read_table, write_table  # noqa: E402
-from sb3_essgg.experiments.plots import recall_after_k, save_figure  # noqa: E402
+from sb3_essgg.experiments.plots import recall_after_k, save_figure, steps_axis  # noqa: E402
 from sb3_essgg.experiments.runs import train_log  # noqa: E402
 from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
 from sb3_essgg.io import atomic_open, atomic_write_text  # noqa: E402
@@ -222,6 +223,7 @@ def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
         axes[1].set(xlabel="env steps", ylabel="episode length (steps)")
         for ax in axes:
             ax.grid(alpha=0.3)
+            steps_axis(ax)
         axes[0].legend(fontsize=8)
         fig.suptitle(f"training (rolling mean over ≤ {smooth} episodes, ± SE over seeds), "
                      f"visibility_update={rule}")
@@ -247,14 +249,33 @@ def plot_entropy(out: Path, report: Path) -> list[str]:
     if not series:
         return []
     fig, ax = plt.subplots(figsize=(7, 4))
-    for agent, runs in sorted(series.items()):
-        for i, (steps, values) in enumerate(runs):
-            ax.plot(steps, values, alpha=0.7, label=agent if i == 0 else None)
+    for j, (agent, runs) in enumerate(sorted(series.items())):
+        for i, (steps, values) in enumerate(runs):  # one colour per agent, a line per seed
+            ax.plot(steps, values, alpha=0.7, color=f"C{j}", label=agent if i == 0 else None)
     ax.axhline(np.log(15), color="grey", ls="--", lw=1, label="uniform over 15 actions")
     ax.set(xlabel="env steps", ylabel="policy entropy (nats)")
+    steps_axis(ax)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     return [save_figure(fig, report / "entropy.png")]
+
+
+def copy_trajectories(out: Path, report: Path) -> list[str]:
+    """The first evaluation episode of each agent × rule × split, drawn top-down (thesis
+    Figures 21–22: legend, 1 m scale bar, recall per step), from its lowest-seed run, copied to
+    ``report/trajectories/<agent>_<rule>_<split>.png`` so the report folder stands alone.
+    Returns the paths relative to ``report``."""
+    names: list[str] = []
+    for res in sorted(_runs(out), key=lambda r: (r["spec"]["agent"], r["spec"]["seed"])):
+        spec = res["spec"]
+        for split in spec["eval"]["splits"]:
+            src = out / "runs" / res["run"] / "eval" / f"{split}_agent" / "episode_0.png"
+            name = f"trajectories/{spec['agent']}_{spec['visibility_update']}_{split}.png"
+            if src.is_file() and name not in names:
+                with atomic_open(report / name, "wb") as fh:
+                    fh.write(src.read_bytes())
+                names.append(name)
+    return names
 
 
 def write_report(out: Path) -> Path:
@@ -275,7 +296,12 @@ def write_report(out: Path) -> Path:
     if not learning.empty:
         figures += plot_learning_curves(learning, report)
         write_table(learning, report / "learning_curves.csv")
-    atomic_write_text(report / "report.md", markdown(tab, verd, figures, learning))
+    text = markdown(tab, verd, figures, learning)
+    trajectories = copy_trajectories(out, report)
+    if trajectories:
+        text += "\n## Trajectories (first evaluation episode, lowest seed)\n\n" + "\n".join(
+            f"![{n}]({n})" for n in trajectories) + "\n"
+    atomic_write_text(report / "report.md", text)
     print(f"wrote {report / 'report.md'}")
     return report / "report.md"
 
