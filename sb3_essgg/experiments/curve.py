@@ -11,76 +11,22 @@ checkpoint's mean length plays the same starts. One row per (checkpoint, split) 
 random_eq_ci95`` (95 % CI half-widths over episodes). The file is rewritten atomically after
 each row, so a killed evaluation resumes at the first missing row.
 
-The report (:func:`plot_learning_curves`) draws Node Recall against training env steps per agent
-(mean over seeds, ± SE across seeds) with the equal-length random walk dotted, and tabulates it.
+The evaluation is :func:`sb3_essgg.experiments.runs.evaluate_curve`; this module reads the
+rows back for the report: :func:`plot_learning_curves` draws Node Recall against training env
+steps per agent (mean over seeds, ± SE across seeds) with the equal-length random walk dotted,
+and :func:`curve_table` tabulates it.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from sb3_essgg.experiments.episodes import play, write_table
-from sb3_essgg.metrics import mean_and_ci
-
-if TYPE_CHECKING:
-    from sb3_essgg.experiments.runs import RunSpec
-
 CURVE_COLUMNS = ["env_steps", "split", "node_recall", "node_recall_ci95", "steps", "random_eq",
                  "random_eq_ci95"]
-
-
-def _mean_ci(values: pd.Series) -> tuple[float, float]:
-    mean, half = mean_and_ci(values.to_numpy(dtype=np.float64)[:, None])
-    return float(mean[0]), float(half[0])
-
-
-def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
-    """Evaluate every checkpoint of ``run_dir`` (see the module docstring); returns the rows
-    of ``curve.csv`` in env-step order. An empty frame when ``curve_episodes`` is 0."""
-    from rl_zoo3 import ALGOS
-
-    from sb3_essgg.checkpoints import load_checkpoint, make_eval_env, training_config
-    from sb3_essgg.experiments.agents import agent_spec
-    from sb3_essgg.experiments.runs import _baseline_env, checkpoints, equal_length_baselines
-    from sb3_essgg.zoo import ZOO_ALGOS, register_zoo
-
-    ev = spec.eval
-    if ev.curve_episodes <= 0:
-        return pd.DataFrame(columns=CURVE_COLUMNS)
-    path = run_dir / "curve.csv"
-    df = pd.read_csv(path) if path.is_file() else pd.DataFrame(columns=CURVE_COLUMNS)
-    done = set(zip(df["env_steps"].astype(int), df["split"].astype(str), strict=True))
-    register_zoo(samplers=False)
-    cls = {**ALGOS, **ZOO_ALGOS}[agent_spec(spec.agent).algo]
-    for steps, ckpt in checkpoints(run_dir):
-        todo = [s for s in ev.splits if (steps, s) not in done]
-        if not todo:
-            continue
-        model, config = load_checkpoint(cls, ckpt), training_config(ckpt.parent)
-        for split in todo:
-            env = make_eval_env(config, scenes=split, max_steps=ev.max_steps,
-                                visibility_update=spec.visibility_update,
-                                scene_sampling=ev.scene_sampling)
-            agent = play(env, model, ev.curve_episodes, spec.seed, ev.max_steps,
-                         ev.deterministic)
-            env.close()
-            walk = equal_length_baselines(agent["steps"].mean(), spec.seed,
-                                          ev.max_steps)["random_eq"]
-            env = _baseline_env(split, ev, spec.visibility_update)
-            rand = play(env, walk, ev.curve_episodes, spec.seed, ev.max_steps)
-            env.close()
-            recall, recall_ci = _mean_ci(agent["node_recall"])
-            walk_recall, walk_ci = _mean_ci(rand["node_recall"])
-            row = {"env_steps": steps, "split": split, "node_recall": recall,
-                   "node_recall_ci95": recall_ci, "steps": float(agent["steps"].mean()),
-                   "random_eq": walk_recall, "random_eq_ci95": walk_ci}
-            df = pd.concat([df, pd.DataFrame([row])], ignore_index=True)
-            write_table(df, path)
-    return df.sort_values(["env_steps", "split"], kind="stable").reset_index(drop=True)
 
 
 def collect_curves(out: Path, runs: list[dict[str, Any]]) -> pd.DataFrame:
