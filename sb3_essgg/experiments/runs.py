@@ -277,8 +277,8 @@ def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
     if ev.curve_episodes <= 0:
         return pd.DataFrame(columns=CURVE_COLUMNS)
     path = run_dir / "curve.csv"
-    df = pd.read_csv(path) if path.is_file() else pd.DataFrame(columns=CURVE_COLUMNS)
-    done = set(zip(df["env_steps"].astype(int), df["split"].astype(str), strict=True))
+    rows = pd.read_csv(path).to_dict("records") if path.is_file() else []
+    done = {(int(r["env_steps"]), str(r["split"])) for r in rows}
     register_zoo(samplers=False)
     cls = {**ALGOS, **ZOO_ALGOS}[agent_spec(spec.agent).algo]
     for steps, ckpt in checkpoints(run_dir):
@@ -300,11 +300,11 @@ def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
             env.close()
             recall, recall_ci = _mean_ci(agent["node_recall"])
             walk_recall, walk_ci = _mean_ci(rand["node_recall"])
-            row = {"env_steps": steps, "split": split, "node_recall": recall,
-                   "node_recall_ci95": recall_ci, "steps": float(agent["steps"].mean()),
-                   "random_eq": walk_recall, "random_eq_ci95": walk_ci}
-            df = pd.concat([df, pd.DataFrame([row])], ignore_index=True)
-            write_table(df, path)
+            rows.append({"env_steps": steps, "split": split, "node_recall": recall,
+                         "node_recall_ci95": recall_ci, "steps": float(agent["steps"].mean()),
+                         "random_eq": walk_recall, "random_eq_ci95": walk_ci})
+            write_table(pd.DataFrame(rows, columns=CURVE_COLUMNS), path)  # resumable per row
+    df = pd.DataFrame(rows, columns=CURVE_COLUMNS)
     return df.sort_values(["env_steps", "split"], kind="stable").reset_index(drop=True)
 
 
