@@ -1,12 +1,12 @@
 # Issue 14, full coverage: a 200-step cap (training and evaluation) and the agent still chooses
 # Stop; rho 0.001 so that stopping pays only when (almost) nothing is left to find. The oracle's
 # mean steps on the same starts is the yardstick (target: recall >= 0.99 at <= 1.25x its steps).
-# 3 seeds x 300k env steps, every_step, the stochastic policy (the thesis protocol; chosen
+# 3 seeds x 200k env steps, every_step, the stochastic policy (the thesis protocol; chosen
 # beforehand, not selected: a deterministic policy caught in a loop would run to the 200 cap).
-description: explorer, 200-step cap, rho 0.001, 3 seeds x 300k steps, 100 eval episodes
+description: explorer, 200-step cap, rho 0.001, 3 seeds x 200k steps, 100 eval episodes
 agents: [explorer_rho001]
 seeds: [0, 1, 2]
-timesteps: 300000
+timesteps: 200000
 visibility_update: [every_step]
 vision: none
 save_freq: 50000
