@@ -60,7 +60,7 @@ def plot_learning_curves(df: pd.DataFrame, report: Path) -> list[str]:
     equal-length random walk dotted in the same colour."""
     import matplotlib.pyplot as plt
 
-    from sb3_essgg.experiments.plots import save_figure, steps_axis
+    from sb3_essgg.experiments.plots import finish_step_axes, mean_band, save_figure
 
     names = []
     for rule, by_rule in df.groupby("visibility_update"):
@@ -72,20 +72,12 @@ def plot_learning_curves(df: pd.DataFrame, report: Path) -> list[str]:
             style = "-" if split == splits[-1] else "--"
             label = f"{agent}, {split}"
             for ax, col in zip(axes, ("node_recall", "steps"), strict=True):
-                mean = per_step[col].mean().to_numpy()
                 se = (per_step[col].std(ddof=1) / np.sqrt(per_step[col].count())).fillna(0)
-                line, = ax.plot(x, mean, style, marker="o", label=label)
-                ax.fill_between(x, mean - se.to_numpy(), mean + se.to_numpy(), alpha=0.15,
-                                color=line.get_color())
+                color = mean_band(ax, x, per_step[col].mean().to_numpy(), se.to_numpy(), label,
+                                  style, marker="o")
             axes[0].plot(x, per_step["random_eq"].mean().to_numpy(), ":", marker=".",
-                         color=line.get_color(), label=f"random walk, same length ({split})")
-        axes[0].set(xlabel="training env steps", ylabel="Node Recall (evaluation)",
-                    ylim=(0, 1.02))
-        axes[1].set(xlabel="training env steps", ylabel="Mean Steps (evaluation)")
-        for ax in axes:
-            ax.grid(alpha=0.3)
-            steps_axis(ax)
-        axes[0].legend(fontsize=7)
-        fig.suptitle(f"learning curves (mean over seeds ± SE), visibility_update={rule}")
+                         color=color, label=f"random walk, same length ({split})")
+        finish_step_axes(axes, ("Node Recall (evaluation)", "Mean Steps (evaluation)"),
+                         f"learning curves (mean over seeds ± SE), visibility_update={rule}")
         names.append(save_figure(fig, report / f"learning_curve_{rule}.png"))
     return names

@@ -29,6 +29,26 @@ def steps_axis(ax: plt.Axes) -> None:
     ax.xaxis.set_major_formatter(FuncFormatter(lambda x, _: f"{x / 1000:g}k"))
 
 
+def mean_band(ax: plt.Axes, x: np.ndarray, mean: np.ndarray, se: np.ndarray, label: str,
+              style: str = "-", **kwargs) -> str:
+    """Plot ``mean`` with a ± ``se`` band in the same colour; returns the colour."""
+    line, = ax.plot(x, mean, style, label=label, **kwargs)
+    ax.fill_between(x, mean - se, mean + se, alpha=0.15, color=line.get_color())
+    return line.get_color()
+
+
+def finish_step_axes(axes: list[plt.Axes], ylabels: tuple[str, str], title: str,
+                     ylim_first: tuple[float, float] = (0, 1.02)) -> None:
+    """Labels, grid and thousands ticks of a pair of (recall, steps) plots over env steps."""
+    axes[0].set(xlabel="env steps", ylabel=ylabels[0], ylim=ylim_first)
+    axes[1].set(xlabel="env steps", ylabel=ylabels[1])
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        steps_axis(ax)
+    axes[0].legend(fontsize=7)
+    axes[0].figure.suptitle(title)
+
+
 def recall_after_k(curves: dict[str, np.ndarray], title: str, path: Path) -> str:
     """Node Recall after k = 0 … K steps, one line per label with its 95 % CI band.
 

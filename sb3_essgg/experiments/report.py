@@ -46,7 +46,13 @@ from sb3_essgg.experiments.curve import (  # noqa: E402
     plot_learning_curves,
 )
 from sb3_essgg.experiments.episodes import curve, read_table, write_table  # noqa: E402
-from sb3_essgg.experiments.plots import recall_after_k, save_figure, steps_axis  # noqa: E402
+from sb3_essgg.experiments.plots import (  # noqa: E402
+    finish_step_axes,
+    mean_band,
+    recall_after_k,
+    save_figure,
+    steps_axis,
+)
 from sb3_essgg.experiments.runs import train_log  # noqa: E402
 from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
 from sb3_essgg.io import atomic_open, atomic_write_text  # noqa: E402
@@ -216,17 +222,10 @@ def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
                 se = sm.std(axis=0, ddof=1) / np.sqrt(len(sm)) if len(sm) > 1 else 0 * mean
                 # env steps at each episode's end, averaged over the seeds' runs
                 x = np.mean([lg["env_step"].to_numpy()[:n] for lg in logs], axis=0)
-                ax.plot(x, mean, label=agent)
-                ax.fill_between(x, mean - se, mean + se, alpha=0.2)
-        axes[0].set(xlabel="env steps", ylabel="Node Recall (training episodes)",
-                    ylim=(0, 1.02))
-        axes[1].set(xlabel="env steps", ylabel="episode length (steps)")
-        for ax in axes:
-            ax.grid(alpha=0.3)
-            steps_axis(ax)
-        axes[0].legend(fontsize=8)
-        fig.suptitle(f"training (rolling mean over ≤ {smooth} episodes, ± SE over seeds), "
-                     f"visibility_update={rule}")
+                mean_band(ax, x, mean, se, agent)
+        finish_step_axes(axes, ("Node Recall (training episodes)", "episode length (steps)"),
+                         f"training (rolling mean over ≤ {smooth} episodes, ± SE over seeds), "
+                         f"visibility_update={rule}")
         names.append(save_figure(fig, report / f"training_{rule}.png"))
     return names
 
