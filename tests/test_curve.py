@@ -1,0 +1,36 @@
+"""Learning-curve tables: the report's per-checkpoint aggregation over seeds."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from sb3_essgg.experiments.curve import CURVE_COLUMNS, collect_curves, curve_table
+
+
+def test_curve_table_averages_seeds_per_checkpoint() -> None:
+    rows = [dict(env_steps=s, split="test", node_recall=r, node_recall_ci95=0.01, steps=n,
+                 random_eq=w, random_eq_ci95=0.02, agent="x", seed=seed,
+                 visibility_update="every_step")
+            for seed, (r, w) in enumerate([(0.9, 0.7), (0.8, 0.6)])
+            for s, n in ((50_000, 20.0), (100_000, 18.0))]
+    tab = curve_table(pd.DataFrame(rows))
+    assert tab["env_steps"].tolist() == [50_000, 100_000]
+    assert tab["seeds"].tolist() == [2, 2]
+    assert tab["node_recall"].tolist() == pytest.approx([0.85, 0.85])
+    assert tab["node_recall_std"].tolist() == pytest.approx([0.0707107] * 2, rel=1e-5)
+    assert tab["diff"].tolist() == pytest.approx([0.2, 0.2])
+    assert tab["diff_std"].tolist() == pytest.approx([0.0, 0.0], abs=1e-12)
+
+
+def test_collect_curves_tags_rows_with_their_run(tmp_path) -> None:
+    run = tmp_path / "runs" / "a-every_step-s3"
+    run.mkdir(parents=True)
+    pd.DataFrame([[100, "train", 0.5, 0.1, 9.0, 0.4, 0.1]], columns=CURVE_COLUMNS).to_csv(
+        run / "curve.csv", index=False)
+    spec = {"agent": "a", "seed": 3, "visibility_update": "every_step"}
+    runs = [{"run": "a-every_step-s3", "spec": spec},
+            {"run": "no-curve", "spec": dict(spec, seed=4)}]  # a run without a curve is skipped
+    df = collect_curves(tmp_path, runs)
+    assert len(df) == 1 and df.loc[0, "seed"] == 3 and df.loc[0, "agent"] == "a"
+    assert collect_curves(tmp_path, []).empty
