@@ -26,6 +26,7 @@ import contextlib
 import json
 import re
 import zipfile
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -218,33 +219,59 @@ def equal_length_baselines(mean_steps: float, seed: int, max_steps: int) -> dict
             "frontier_eq": FrontierExplorerAgent(budget=max(1, round(length)), seed=seed)}
 
 
-def evaluate(spec: RunSpec, run_dir: Path) -> dict[str, Any]:
-    """Evaluate the trained agent on each split and its equal-length baselines on the same
-    episodes; tables under ``eval/``. Returns {split: {who: mean node recall, …}}."""
-    from sb3_essgg.checkpoints import load_checkpoint, make_eval_env, training_config
+def _load_model(spec: RunSpec, ckpt: Path) -> tuple[Any, dict[str, Any]]:
+    """(model, training config) of one checkpoint of the run's agent."""
+    from rl_zoo3 import ALGOS
+
+    from sb3_essgg.checkpoints import load_checkpoint, training_config
     from sb3_essgg.zoo import ZOO_ALGOS, register_zoo
 
     register_zoo(samplers=False)
+    cls = {**ALGOS, **ZOO_ALGOS}[agent_spec(spec.agent).algo]
+    return load_checkpoint(cls, ckpt), training_config(ckpt.parent)
+
+
+def _play_model(spec: RunSpec, model: Any, config: dict[str, Any], split: str, episodes: int,
+                plot_dir: Path | None = None, plots: int = 0) -> pd.DataFrame:
+    """The episode table of ``model`` on ``split``, in its training env layout."""
+    from sb3_essgg.checkpoints import make_eval_env
+
+    ev = spec.eval
+    env = make_eval_env(config, scenes=split, max_steps=ev.max_steps,
+                        visibility_update=spec.visibility_update,
+                        scene_sampling=ev.scene_sampling)
+    try:
+        return play(env, model, episodes, spec.seed, ev.max_steps, ev.deterministic,
+                    plot_dir=plot_dir, plots=plots)
+    finally:
+        env.close()
+
+
+def _play_baseline(make_agent: Callable[[gym.Env], Any], split: str, ev: EvalConfig,
+                   visibility_update: str, seed: int, episodes: int) -> pd.DataFrame:
+    """The episode table of a no-learning agent ``make_agent(env)`` on ``split``."""
+    env = _baseline_env(split, ev, visibility_update)
+    try:
+        return play(env, make_agent(env), episodes, seed, ev.max_steps)
+    finally:
+        env.close()
+
+
+def evaluate(spec: RunSpec, run_dir: Path) -> dict[str, Any]:
+    """Evaluate the trained agent on each split and its equal-length baselines on the same
+    episodes; tables under ``eval/``. Returns {split: {who: mean node recall, …}}."""
     ev = spec.eval
     ckpt, _ = latest_checkpoint(run_dir)
     if ckpt is None:
         raise FileNotFoundError(f"run {spec.run_id}: no checkpoint to evaluate")
-    from rl_zoo3 import ALGOS
-
-    algo = agent_spec(spec.agent).algo
-    model = load_checkpoint({**ALGOS, **ZOO_ALGOS}[algo], ckpt)
-    config = training_config(ckpt.parent)
+    model, config = _load_model(spec, ckpt)
     summary: dict[str, Any] = {}
     for split in ev.splits:
         path = run_dir / "eval" / f"{split}_agent.csv"
         if not path.is_file():
-            env = make_eval_env(config, scenes=split, max_steps=ev.max_steps,
-                                visibility_update=spec.visibility_update,
-                                scene_sampling=ev.scene_sampling)
-            write_table(play(env, model, ev.episodes, spec.seed, ev.max_steps,
-                             ev.deterministic, plot_dir=run_dir / "eval" / f"{split}_agent",
-                             plots=ev.plots), path)
-            env.close()
+            write_table(_play_model(spec, model, config, split, ev.episodes,
+                                    plot_dir=run_dir / "eval" / f"{split}_agent",
+                                    plots=ev.plots), path)
         agent_df = read_table(path)
         summary[split] = {"agent": float(agent_df["node_recall"].mean()),
                           "agent_steps": float(agent_df["steps"].mean())}
@@ -252,9 +279,9 @@ def evaluate(spec: RunSpec, run_dir: Path) -> dict[str, Any]:
                                                     ev.max_steps).items():
             bpath = run_dir / "eval" / f"{split}_{who}.csv"
             if not bpath.is_file():
-                env = _baseline_env(split, ev, spec.visibility_update)
-                write_table(play(env, baseline, ev.episodes, spec.seed, ev.max_steps), bpath)
-                env.close()
+                write_table(_play_baseline(lambda _, b=baseline: b, split, ev,
+                                           spec.visibility_update, spec.seed, ev.episodes),
+                            bpath)
             summary[split][who] = float(read_table(bpath)["node_recall"].mean())
     return summary
 
@@ -268,36 +295,23 @@ def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
     """Evaluate every checkpoint of ``run_dir`` for the learning curve (the protocol and
     ``curve.csv``: :mod:`sb3_essgg.experiments.curve`); returns the rows of ``curve.csv`` in
     env-step order. An empty frame when ``curve_episodes`` is 0."""
-    from rl_zoo3 import ALGOS
-
-    from sb3_essgg.checkpoints import load_checkpoint, make_eval_env, training_config
-    from sb3_essgg.zoo import ZOO_ALGOS, register_zoo
-
     ev = spec.eval
     if ev.curve_episodes <= 0:
         return pd.DataFrame(columns=CURVE_COLUMNS)
     path = run_dir / "curve.csv"
     rows = pd.read_csv(path).to_dict("records") if path.is_file() else []
     done = {(int(r["env_steps"]), str(r["split"])) for r in rows}
-    register_zoo(samplers=False)
-    cls = {**ALGOS, **ZOO_ALGOS}[agent_spec(spec.agent).algo]
     for steps, ckpt in checkpoints(run_dir):
         todo = [s for s in ev.splits if (steps, s) not in done]
         if not todo:
             continue
-        model, config = load_checkpoint(cls, ckpt), training_config(ckpt.parent)
+        model, config = _load_model(spec, ckpt)
         for split in todo:
-            env = make_eval_env(config, scenes=split, max_steps=ev.max_steps,
-                                visibility_update=spec.visibility_update,
-                                scene_sampling=ev.scene_sampling)
-            agent = play(env, model, ev.curve_episodes, spec.seed, ev.max_steps,
-                         ev.deterministic)
-            env.close()
+            agent = _play_model(spec, model, config, split, ev.curve_episodes)
             walk = equal_length_baselines(agent["steps"].mean(), spec.seed,
                                           ev.max_steps)["random_eq"]
-            env = _baseline_env(split, ev, spec.visibility_update)
-            rand = play(env, walk, ev.curve_episodes, spec.seed, ev.max_steps)
-            env.close()
+            rand = _play_baseline(lambda _, w=walk: w, split, ev, spec.visibility_update,
+                                  spec.seed, ev.curve_episodes)
             recall, recall_ci = _mean_ci(agent["node_recall"])
             walk_recall, walk_ci = _mean_ci(rand["node_recall"])
             rows.append({"env_steps": steps, "split": split, "node_recall": recall,
@@ -354,19 +368,15 @@ def execute_baselines(spec: BaselineSpec, out: Path) -> dict[str, Any]:
     if (folder / "done.json").is_file():
         return {"run": spec.run_id, "status": "skipped"}
     ev = spec.eval
+    makers = {"random40": lambda _: RandomWalkAgent(stop_prob=0.0, seed=spec.seed),
+              "spin": lambda _: SpinThenRandomWalkAgent(seed=spec.seed),
+              "oracle": lambda env: ExpertAgent(env, seed=spec.seed)}  # it reads the env
     for split in ev.splits:
-        for who in ("random40", "spin", "oracle"):
+        for who, make in makers.items():
             path = folder / f"{split}_{who}.csv"
             if path.is_file():
                 continue
-            env = _baseline_env(split, ev, spec.visibility_update)
-            if who == "random40":
-                agent: Any = RandomWalkAgent(stop_prob=0.0, seed=spec.seed)
-            elif who == "spin":
-                agent = SpinThenRandomWalkAgent(seed=spec.seed)
-            else:
-                agent = ExpertAgent(env, seed=spec.seed)  # the oracle reads the env itself
-            write_table(play(env, agent, ev.episodes, spec.seed, ev.max_steps), path)
-            env.close()
+            write_table(_play_baseline(make, split, ev, spec.visibility_update, spec.seed,
+                                       ev.episodes), path)
     atomic_write_json(folder / "done.json", {"run": spec.run_id, **asdict(spec)})
     return {"run": spec.run_id, "status": "done"}
