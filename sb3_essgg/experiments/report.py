@@ -166,7 +166,7 @@ def _curve_lines(learning: pd.DataFrame) -> list[str]:
 
 
 def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
-             learning: pd.DataFrame | None = None) -> str:
+             learning: pd.DataFrame | None = None, trajectories: list[str] = ()) -> str:
     lines = ["# Ablation report", ""]
     groups = sorted(tab.groupby(["split", "visibility_update"], sort=False),
                     key=lambda g: (_split_order(g[0][0]), g[0][1]))
@@ -189,6 +189,9 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
         lines.append("")
     lines += _curve_lines(pd.DataFrame() if learning is None else learning)
     lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
+    if trajectories:
+        lines += ["", "## Trajectories (first evaluation episode, lowest seed)", ""] + [
+            f"![{n}]({n})" for n in trajectories]
     return "\n".join(lines) + "\n"
 
 
@@ -259,13 +262,13 @@ def plot_entropy(out: Path, report: Path) -> list[str]:
     return [save_figure(fig, report / "entropy.png")]
 
 
-def copy_trajectories(out: Path, report: Path) -> list[str]:
+def copy_trajectories(out: Path, report: Path, runs: list[dict[str, Any]]) -> list[str]:
     """The first evaluation episode of each agent × rule × split, drawn top-down (thesis
     Figures 21–22: legend, 1 m scale bar, recall per step), from its lowest-seed run, copied to
     ``report/trajectories/<agent>_<rule>_<split>.png`` so the report folder stands alone.
-    Returns the paths relative to ``report``."""
+    ``runs``: their ``result.json`` contents. Returns the paths relative to ``report``."""
     names: list[str] = []
-    for res in sorted(_runs(out), key=lambda r: (r["spec"]["agent"], r["spec"]["seed"])):
+    for res in sorted(runs, key=lambda r: (r["spec"]["agent"], r["spec"]["seed"])):
         spec = res["spec"]
         for split in spec["eval"]["splits"]:
             src = out / "runs" / res["run"] / "eval" / f"{split}_agent" / "episode_0.png"
@@ -289,18 +292,15 @@ def write_report(out: Path) -> Path:
     if len(verd):
         with atomic_open(report / "verdicts.csv", "w", newline="") as fh:
             verd.to_csv(fh, index=False)
-    learning = collect_curves(out, _runs(out))
+    runs = _runs(out)
+    learning = collect_curves(out, runs)
     figures = plot_recall_after_k(curves, report) + plot_training(out, report) \
         + plot_entropy(out, report)
     if not learning.empty:
         figures += plot_learning_curves(learning, report)
         write_table(learning, report / "learning_curves.csv")
-    text = markdown(tab, verd, figures, learning)
-    trajectories = copy_trajectories(out, report)
-    if trajectories:
-        text += "\n## Trajectories (first evaluation episode, lowest seed)\n\n" + "\n".join(
-            f"![{n}]({n})" for n in trajectories) + "\n"
-    atomic_write_text(report / "report.md", text)
+    atomic_write_text(report / "report.md", markdown(tab, verd, figures, learning,
+                                                     copy_trajectories(out, report, runs)))
     print(f"wrote {report / 'report.md'}")
     return report / "report.md"
 
