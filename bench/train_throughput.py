@@ -129,32 +129,27 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
     _, callback = model._setup_learn(10**9, None, reset_num_timesteps=True)
     callback.on_training_start(locals(), globals())
     rollout, update, steps, batch = [], [], 0, []
-    extractor = model.policy.features_extractor
-    acting = {"on": False, "s": 0.0}
-    forward = extractor.forward
+    extractor, policy = model.policy.features_extractor, model.policy
+    acting = {"on": False}
+    timed_s = {"extractor": 0.0, "policy": 0.0}  # seconds spent while acting
 
-    def timed_forward(*args: Any, **kwargs: Any) -> Any:  # extractor time while acting
-        t = time.perf_counter()
-        out = forward(*args, **kwargs)
-        if acting["on"]:
-            acting["s"] += time.perf_counter() - t
-        return out
+    def time_while_acting(obj: Any, name: str, key: str) -> None:
+        """Wrap ``obj.<name>`` (as an instance attribute) to add its time to ``timed_s[key]``."""
+        fn = getattr(obj, name)
 
-    extractor.forward = timed_forward
+        def timed(*args: Any, **kwargs: Any) -> Any:
+            t = time.perf_counter()
+            out = fn(*args, **kwargs)
+            if acting["on"]:
+                timed_s[key] += time.perf_counter() - t
+            return out
+
+        setattr(obj, name, timed)
+
+    time_while_acting(extractor, "forward", "extractor")
     # the whole policy's acting forward (extractor, core, heads, sampling) at the acting batch
-    policy = model.policy
     act_name = "act" if hasattr(policy, "act") else "forward"
-    act_fn = getattr(policy, act_name)
-    policy_acting = {"s": 0.0}
-
-    def timed_act(*args: Any, **kwargs: Any) -> Any:
-        t = time.perf_counter()
-        out = act_fn(*args, **kwargs)
-        if acting["on"]:
-            policy_acting["s"] += time.perf_counter() - t
-        return out
-
-    setattr(policy, act_name, timed_act)
+    time_while_acting(policy, act_name, "policy")
     for i in range(warmup + iterations):
         before = model.num_timesteps
         acting.update(on=i >= warmup)
@@ -181,8 +176,8 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
     wall = sum(rollout) + sum(update)
     sps = steps / wall
     limit = _batch_steps(model) / float(np.median(fb))
-    act_ms = 1e3 * acting["s"] / steps
-    policy_act_ms = 1e3 * policy_acting["s"] / steps
+    act_ms = 1e3 * timed_s["extractor"] / steps
+    policy_act_ms = 1e3 * timed_s["policy"] / steps
     # issue 15's model work: the necessary arithmetic per env step = acting forward + the
     # update's forward + backward share; everything else (env, buffers, Python, SB3) is overhead
     model_work_ms = policy_act_ms + 1e3 / limit
