@@ -7,8 +7,8 @@ and ``enjoy.py`` accept.
 
 The four thesis agents (6.5, Table 2 ρ / β, Table 8 sizes; :mod:`sb3_essgg.zoo.thesis`) and
 the explorers of :mod:`sb3_essgg.zoo.explorer` (``explorer``: ρ 0.01 per step in the recall
-reward; ``explorer_rho005``: ρ 0.005, ``explorer_rho003``: ρ 0.003, ``explorer_rho001``:
-ρ 0.001 for the 200-step full-coverage setting, where Stop should come only when nothing is
+reward; ``explorer_rho005``: ρ 0.005, ``explorer_rho003``: ρ 0.003, ``explorer_rho002``:
+ρ 0.002, ``explorer_rho001``: ρ 0.001 for the 200-step full-coverage setting, where Stop should come only when nothing is
 left to find):
 
 =====================  ===============  ==========================
@@ -66,6 +66,7 @@ AGENTS: dict[str, AgentSpec] = {
     "explorer": AgentSpec("explorer", "ppo", _explorer(rho=0.01)),
     "explorer_rho005": AgentSpec("explorer_rho005", "ppo", _explorer(rho=0.005)),
     "explorer_rho003": AgentSpec("explorer_rho003", "ppo", _explorer(rho=0.003)),
+    "explorer_rho002": AgentSpec("explorer_rho002", "ppo", _explorer(rho=0.002)),
     "explorer_rho001": AgentSpec("explorer_rho001", "ppo", _explorer(rho=0.001)),
 }
 
