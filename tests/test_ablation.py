@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def test_presets_load_and_plan_every_agent_seed_and_rule():
     for name in ("thesis", "fast", "smoke", "explorer", "explorer_rho002", "explorer_strict",
-                 "explorer_full"):
+                 "explorer_strict_rho003", "explorer_full"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
         rules = preset["visibility_update"]

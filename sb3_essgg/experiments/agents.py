@@ -8,8 +8,8 @@ and ``enjoy.py`` accept.
 The four thesis agents (6.5, Table 2 ρ / β, Table 8 sizes; :mod:`sb3_essgg.zoo.thesis`) and
 the explorers of :mod:`sb3_essgg.zoo.explorer` (``explorer``: ρ 0.01 per step in the recall
 reward; ``explorer_rho005``: ρ 0.005, ``explorer_rho003``: ρ 0.003, ``explorer_rho002``:
-ρ 0.002, ``explorer_rho001``: ρ 0.001 for the 200-step full-coverage setting, where Stop should come only when nothing is
-left to find):
+ρ 0.002, ``explorer_rho001``: ρ 0.001 for the 200-step full-coverage setting, where Stop
+should come only when nothing is left to find):
 
 =====================  ===============  ==========================
 name                   zoo algorithm    sequence model
