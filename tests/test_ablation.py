@@ -86,7 +86,8 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
     assert set(curves["agent"]) == {a for a in AGENTS if "explorer" not in a}
     for _, part in curves.groupby("agent"):
         assert sorted(set(part["env_steps"])) == [100, 200] and len(part) == 4  # × 2 splits
-    assert "## Learning curves" in (report / "report.md").read_text()
+    text = (report / "report.md").read_text()
+    assert "## Learning curves" in text and "## Checkpoint chosen on the train kitchens" in text
     results = pd.read_csv(report / "results.csv")
     thesis_agents = [a for a in AGENTS if "explorer" not in a]
     for agent in thesis_agents:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pandas as pd
 import pytest
 
-from sb3_essgg.experiments.curve import CURVE_COLUMNS, collect_curves, curve_table
+from sb3_essgg.experiments.curve import CURVE_COLUMNS, chosen_on_train, collect_curves, curve_table
 
 
 def test_curve_table_averages_seeds_per_checkpoint() -> None:
@@ -34,3 +34,24 @@ def test_collect_curves_tags_rows_with_their_run(tmp_path) -> None:
     df = collect_curves(tmp_path, runs)
     assert len(df) == 1 and df.loc[0, "seed"] == 3 and df.loc[0, "agent"] == "a"
     assert collect_curves(tmp_path, []).empty
+
+
+def test_chosen_on_train_picks_by_train_recall_under_the_length_cap() -> None:
+    # seed 0: 100k has the best train recall but is too long for a 25-step cap; 50k is chosen
+    # even though 150k is better on test (selection never looks at test).
+    table = {0: [(50_000, 0.90, 20.0, 0.91), (100_000, 0.95, 30.0, 0.97),
+                 (150_000, 0.89, 19.0, 0.99)],
+             1: [(50_000, 0.80, 40.0, 0.90)]}  # no checkpoint under the cap: left out
+    rows = [dict(env_steps=k, split=split, node_recall=nr, node_recall_ci95=0.0, steps=n,
+                 random_eq=0.5, random_eq_ci95=0.0, agent="x", seed=seed,
+                 visibility_update="every_step")
+            for seed, cps in table.items() for k, train_nr, n, test_nr in cps
+            for split, nr in (("train", train_nr), ("test", test_nr))]
+    df = pd.DataFrame(rows)
+    capped = chosen_on_train(df, max_steps=25)
+    assert capped["seed"].tolist() == [0]
+    assert capped.loc[0, "env_steps"] == 50_000
+    assert capped.loc[0, "test_node_recall"] == pytest.approx(0.91)
+    free = chosen_on_train(df)
+    assert free.set_index("seed")["env_steps"].to_dict() == {0: 100_000, 1: 50_000}
+    assert chosen_on_train(pd.DataFrame()).empty

@@ -14,7 +14,9 @@ each row, so a killed evaluation resumes at the first missing row.
 The evaluation is :func:`sb3_essgg.experiments.runs.evaluate_curve`; this module reads the
 rows back for the report: :func:`plot_learning_curves` draws Node Recall against training env
 steps per agent (mean over seeds, ± SE across seeds) with the equal-length random walk dotted,
-and :func:`curve_table` tabulates it.
+:func:`curve_table` tabulates it, and :func:`chosen_on_train` picks each seed's checkpoint by
+its train-kitchen recall alone (model selection that never looks at the test kitchens) and
+shows what that checkpoint does on the other splits.
 """
 
 from __future__ import annotations
@@ -52,6 +54,27 @@ def curve_table(df: pd.DataFrame) -> pd.DataFrame:
                 random_eq=("random_eq", "mean"), diff=("diff", "mean"),
                 diff_std=("diff", "std"))
     return tab.fillna(0.0).reset_index()
+
+
+def chosen_on_train(df: pd.DataFrame, max_steps: float | None = None,
+                    select_split: str = "train") -> pd.DataFrame:
+    """Per agent × rule × seed, the checkpoint with the highest ``select_split`` Node Recall
+    (among those whose mean length there is ≤ ``max_steps``, if given; ties: the earlier
+    checkpoint), with every split's Node Recall and Mean Steps at that checkpoint as columns
+    ``<split>_node_recall`` / ``<split>_steps``. Seeds with no checkpoint under the length cap
+    are left out."""
+    if df.empty:
+        return pd.DataFrame()
+    keys = ["agent", "visibility_update", "seed"]
+    wide = df.pivot_table(index=keys + ["env_steps"], columns="split",
+                          values=["node_recall", "steps"])
+    wide.columns = [f"{split}_{col}" for col, split in wide.columns]
+    wide = wide.reset_index().sort_values(keys + ["env_steps"])
+    pick = wide.dropna(subset=[f"{select_split}_node_recall"])
+    if max_steps is not None:
+        pick = pick[pick[f"{select_split}_steps"] <= max_steps]
+    best = pick.loc[pick.groupby(keys)[f"{select_split}_node_recall"].idxmax()]
+    return best.reset_index(drop=True)
 
 
 def plot_learning_curves(df: pd.DataFrame, report: Path) -> list[str]:

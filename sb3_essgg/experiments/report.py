@@ -4,6 +4,7 @@ the figures.
 Usage::
 
     python -m sb3_essgg.experiments.report OUT      # the ablation runner calls it at the end
+    python -m sb3_essgg.experiments.report OUT --select-max-steps 25   # cap for the selection
 
 Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or baseline × split
 × visibility rule × seed, the per-seed means), ``verdicts.csv`` and PNGs:
@@ -14,7 +15,8 @@ Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or bas
   env steps, smoothed over 100 episodes, ± SE across seeds (thesis Figures 18–20, 23);
 * ``entropy_<rule>.png`` — policy entropy during training (from TensorBoard);
 * ``learning_curve_<rule>.png`` and ``learning_curves.csv`` — with ``eval.curve_episodes``:
-  every checkpoint's evaluation beside the equal-length random walk (:mod:`.curve`);
+  every checkpoint's evaluation beside the equal-length random walk (:mod:`.curve`), and a
+  table of each seed's checkpoint chosen on the train kitchens alone with its test recall;
 * ``trajectories/<agent>_<rule>_<split>.png`` — the first evaluation episode of each agent,
   top-down (thesis Figures 21–22), copied from its lowest-seed run.
 
@@ -41,6 +43,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from sb3_essgg.experiments.curve import (  # noqa: E402
+    chosen_on_train,
     collect_curves,
     curve_table,
     plot_learning_curves,
@@ -165,8 +168,35 @@ def _curve_lines(learning: pd.DataFrame) -> list[str]:
     return lines + [""]
 
 
+def _chosen_lines(learning: pd.DataFrame, max_steps: float | None) -> list[str]:
+    """Each seed's checkpoint chosen on the train kitchens
+    (:func:`~sb3_essgg.experiments.curve.chosen_on_train`) and the mean over seeds."""
+    chosen = chosen_on_train(learning, max_steps)
+    if chosen.empty or "train_node_recall" not in chosen:
+        return []
+    splits = sorted({c.rsplit("_", 2)[0] for c in chosen.columns if c.endswith("_node_recall")},
+                    key=lambda s: (s != "train", s))
+    cap = "" if max_steps is None else f" at ≤ {max_steps:g} mean steps"
+    head = " | ".join(f"{s} Node Recall | {s} steps" for s in splits)
+    lines = [f"## Checkpoint chosen on the train kitchens (per seed: best train Node Recall{cap})",
+             "", f"| agent | rule | seed | env steps | {head} |",
+             "|---|---|---|---|" + "---|---|" * len(splits)]
+
+    def cells(row: pd.Series) -> str:
+        return " | ".join(f"{row[f'{s}_node_recall']:.3f} | {row[f'{s}_steps']:.2f}"
+                          for s in splits)
+
+    for (agent, rule), part in chosen.groupby(["agent", "visibility_update"]):
+        for _, r in part.iterrows():
+            lines.append(f"| {agent} | {rule} | {r['seed']} | {int(r['env_steps'])} | "
+                         f"{cells(r)} |")
+        lines.append(f"| {agent} | {rule} | mean | | {cells(part.mean(numeric_only=True))} |")
+    return lines + [""]
+
+
 def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
-             learning: pd.DataFrame | None = None, trajectories: list[str] = ()) -> str:
+             learning: pd.DataFrame | None = None, trajectories: list[str] = (),
+             select_max_steps: float | None = None) -> str:
     lines = ["# Ablation report", ""]
     groups = sorted(tab.groupby(["split", "visibility_update"], sort=False),
                     key=lambda g: (_split_order(g[0][0]), g[0][1]))
@@ -187,7 +217,8 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
                          f"{r['versus']} | {r['diff']:+.3f} | [{r['ci_low']:+.3f}, "
                          f"{r['ci_high']:+.3f}] | {r['verdict']} |")
         lines.append("")
-    lines += _curve_lines(pd.DataFrame() if learning is None else learning)
+    learning = pd.DataFrame() if learning is None else learning
+    lines += _curve_lines(learning) + _chosen_lines(learning, select_max_steps)
     lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
     if trajectories:
         lines += ["", "## Trajectories (first evaluation episode, lowest seed)", ""] + [
@@ -280,8 +311,10 @@ def copy_trajectories(out: Path, report: Path, runs: list[dict[str, Any]]) -> li
     return names
 
 
-def write_report(out: Path) -> Path:
-    """Collect every finished run and baseline of ``out`` and write ``out/report/``."""
+def write_report(out: Path, select_max_steps: float | None = None) -> Path:
+    """Collect every finished run and baseline of ``out`` and write ``out/report/``;
+    ``select_max_steps`` caps the mean length of the checkpoints the train-kitchen selection
+    may choose (None: any)."""
     out = Path(out)
     report = out / "report"
     per_seed, recalls, curves = collect(out)
@@ -299,8 +332,8 @@ def write_report(out: Path) -> Path:
     if not learning.empty:
         figures += plot_learning_curves(learning, report)
         write_table(learning, report / "learning_curves.csv")
-    atomic_write_text(report / "report.md", markdown(tab, verd, figures, learning,
-                                                     copy_trajectories(out, report, runs)))
+    atomic_write_text(report / "report.md", markdown(
+        tab, verd, figures, learning, copy_trajectories(out, report, runs), select_max_steps))
     print(f"wrote {report / 'report.md'}")
     return report / "report.md"
 
@@ -309,7 +342,11 @@ def main(argv: list[str] | None = None) -> Path:
     p = argparse.ArgumentParser(prog="python -m sb3_essgg.experiments.report",
                                 description="Tables, verdicts and figures of an experiment.")
     p.add_argument("out", type=Path, help="the experiment folder (--out of the runner)")
-    return write_report(p.parse_args(argv).out)
+    p.add_argument("--select-max-steps", type=float, metavar="STEPS",
+                   help="the checkpoint chosen on the train kitchens must have at most this "
+                        "mean length there (e.g. a target's step budget); default: any")
+    args = p.parse_args(argv)
+    return write_report(args.out, args.select_max_steps)
 
 
 if __name__ == "__main__":
