@@ -10,6 +10,12 @@ the 512-d frozen ResNet18 features instead of the image (see ``vision_cache.py``
 ``cached_speedup_vs_frozen`` is the ratio of their forward samples/s, i.e. what precomputing
 the backbone saves per step.
 
+Every batch also gets ``ops_forward`` / ``ops_forward_backward``: the number of aten operators
+dispatched by one call (counted with a ``TorchDispatchMode``; views included), with the
+``top_ops`` of the forward. Unlike the timings they do not depend on the machine's load, and at
+small batches (acting) the time per step is roughly proportional to them — the number to bring
+down for issue 15.
+
 ``--acting-graph B ...`` compares, per acting batch B (= envs), the two ways an on-policy update
 can get its features for the largest batch's steps, in ms per step: ``re_encode`` (acting
 forward passes of B steps without grad, then one forward + backward of the whole batch — what
@@ -20,6 +26,7 @@ graphs the update backpropagates through, no second forward).
 from __future__ import annotations
 
 import argparse
+import collections
 import json
 import time
 import warnings
@@ -29,6 +36,7 @@ import numpy as np
 import torch
 from gymnasium import spaces
 from stable_baselines3.common.preprocessing import preprocess_obs
+from torch.utils._python_dispatch import TorchDispatchMode
 
 import sb3_essgg
 from sb3_essgg.features import ESSGGExtractor
@@ -57,6 +65,24 @@ def _time(fn, repeats: int) -> float:
     for _ in range(repeats):
         fn()
     return (time.perf_counter() - t0) / repeats
+
+
+class _OpCounter(TorchDispatchMode):
+    """Counts the aten operators dispatched while it is active, by name."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.counts: collections.Counter[str] = collections.Counter()
+
+    def __torch_dispatch__(self, func, types, args=(), kwargs=None):
+        self.counts[str(func.overloadpacket)] += 1
+        return func(*args, **(kwargs or {}))
+
+
+def _op_counts(fn) -> collections.Counter[str]:
+    with _OpCounter() as counter:
+        fn()
+    return counter.counts
 
 
 def _acting_graph(model: ESSGGExtractor, batch: dict[str, torch.Tensor], envs: int,
@@ -114,9 +140,13 @@ def main() -> None:
                 m.zero_grad()
                 m(x).sum().backward()
 
+            ops = _op_counts(forward)
             results[vision][f"batch_{b}"] = {
                 "forward_samples_per_s": round(b / _time(forward, args.repeats), 1),
                 "forward_backward_samples_per_s": round(b / _time(train_step, args.repeats), 1),
+                "ops_forward": sum(ops.values()),
+                "ops_forward_backward": sum(_op_counts(train_step).values()),
+                "top_ops": dict(ops.most_common(6)),
             }
         if args.acting_graph:
             largest = preprocess_obs({k: torch.as_tensor(data[k]) for k in keys}, sub)
