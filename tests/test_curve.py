@@ -52,6 +52,8 @@ def test_chosen_on_train_picks_by_train_recall_under_the_length_cap() -> None:
     assert capped["seed"].tolist() == [0]
     assert capped.loc[0, "env_steps"] == 50_000
     assert capped.loc[0, "test_node_recall"] == pytest.approx(0.91)
+    assert capped.loc[0, "test_random_eq"] == pytest.approx(0.5)  # the walk beside it
     free = chosen_on_train(df)
     assert free.set_index("seed")["env_steps"].to_dict() == {0: 100_000, 1: 50_000}
     assert chosen_on_train(pd.DataFrame()).empty
+    assert chosen_on_train(df[df["split"] == "test"]).empty  # nothing to select on

@@ -56,18 +56,24 @@ def curve_table(df: pd.DataFrame) -> pd.DataFrame:
     return tab.fillna(0.0).reset_index()
 
 
+def ordered_splits(splits: Any) -> list[str]:
+    """The distinct split names, ``train`` first, then the others alphabetically."""
+    return sorted(set(splits), key=lambda s: (s != "train", s))
+
+
 def chosen_on_train(df: pd.DataFrame, max_steps: float | None = None,
                     select_split: str = "train") -> pd.DataFrame:
     """Per agent × rule × seed, the checkpoint with the highest ``select_split`` Node Recall
     (among those whose mean length there is ≤ ``max_steps``, if given; ties: the earlier
-    checkpoint), with every split's Node Recall and Mean Steps at that checkpoint as columns
-    ``<split>_node_recall`` / ``<split>_steps``. Seeds with no checkpoint under the length cap
-    are left out."""
-    if df.empty:
+    checkpoint), with every split's Node Recall, Mean Steps and equal-length random walk at
+    that checkpoint as columns ``<split>_node_recall`` / ``<split>_steps`` /
+    ``<split>_random_eq``. Seeds with no checkpoint under the length cap are left out; empty
+    when ``df`` has no ``select_split`` rows."""
+    if df.empty or select_split not in set(df["split"]):
         return pd.DataFrame()
     keys = ["agent", "visibility_update", "seed"]
     wide = df.pivot_table(index=keys + ["env_steps"], columns="split",
-                          values=["node_recall", "steps"])
+                          values=["node_recall", "steps", "random_eq"])
     wide.columns = [f"{split}_{col}" for col, split in wide.columns]
     wide = wide.reset_index().sort_values(keys + ["env_steps"])
     pick = wide.dropna(subset=[f"{select_split}_node_recall"])
@@ -87,7 +93,7 @@ def plot_learning_curves(df: pd.DataFrame, report: Path) -> list[str]:
 
     names = []
     for rule, by_rule in df.groupby("visibility_update"):
-        splits = sorted(by_rule["split"].unique(), key=lambda s: (s != "train", s))
+        splits = ordered_splits(by_rule["split"])
         fig, axes = plt.subplots(1, 2, figsize=(11, 4))
         for (agent, split), part in by_rule.groupby(["agent", "split"]):
             per_step = part.groupby("env_steps")

@@ -46,6 +46,7 @@ from sb3_essgg.experiments.curve import (  # noqa: E402
     chosen_on_train,
     collect_curves,
     curve_table,
+    ordered_splits,
     plot_learning_curves,
 )
 from sb3_essgg.experiments.episodes import curve, read_table, write_table  # noqa: E402
@@ -172,19 +173,19 @@ def _chosen_lines(learning: pd.DataFrame, max_steps: float | None) -> list[str]:
     """Each seed's checkpoint chosen on the train kitchens
     (:func:`~sb3_essgg.experiments.curve.chosen_on_train`) and the mean over seeds."""
     chosen = chosen_on_train(learning, max_steps)
-    if chosen.empty or "train_node_recall" not in chosen:
+    if chosen.empty:
         return []
-    splits = sorted({c.rsplit("_", 2)[0] for c in chosen.columns if c.endswith("_node_recall")},
-                    key=lambda s: (s != "train", s))
+    splits = ordered_splits(learning["split"])
     cap = "" if max_steps is None else f" at ≤ {max_steps:g} mean steps"
-    head = " | ".join(f"{s} Node Recall | {s} steps" for s in splits)
+    head = " | ".join(f"{s} Node Recall | {s} steps | {s} random walk, same length"
+                      for s in splits)
     lines = [f"## Checkpoint chosen on the train kitchens (per seed: best train Node Recall{cap})",
              "", f"| agent | rule | seed | env steps | {head} |",
-             "|---|---|---|---|" + "---|---|" * len(splits)]
+             "|---|---|---|---|" + "---|---|---|" * len(splits)]
 
     def cells(row: pd.Series) -> str:
-        return " | ".join(f"{row[f'{s}_node_recall']:.3f} | {row[f'{s}_steps']:.2f}"
-                          for s in splits)
+        return " | ".join(f"{row[f'{s}_node_recall']:.3f} | {row[f'{s}_steps']:.2f} | "
+                          f"{row[f'{s}_random_eq']:.3f}" for s in splits)
 
     for (agent, rule), part in chosen.groupby(["agent", "visibility_update"]):
         for _, r in part.iterrows():
