@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -12,7 +14,8 @@ from torch_geometric.nn import HGTConv
 
 import sb3_essgg  # noqa: F401
 from sb3_essgg.envs.observation import GRAPH_KEYS
-from sb3_essgg.features import ESSGGExtractor, FastHGTConv, GraphEncoder
+from sb3_essgg.features import ESSGGExtractor, FastHGTConv, GraphEncoder, node_classes
+from sb3_essgg.features.node_classes import distinct_rows, refine
 
 
 def _observations(n: int = 8) -> tuple[gym.Env, list[dict]]:
@@ -30,11 +33,14 @@ def _graph_batch(obs_list: list[dict], prefix: str) -> list[torch.Tensor]:
             for k in GRAPH_KEYS]
 
 
-def _hgt_pair(meta: tuple, channels: int = 32) -> tuple[HGTConv, FastHGTConv]:
+def _hgt_pair(meta: tuple, channels: int = 32, normal: bool = True
+              ) -> tuple[HGTConv, FastHGTConv]:
+    """HGTConv and FastHGTConv with the same weights: N(0, 1) everywhere (``normal``, so that
+    the priors and skips are not their initial ones) or HGTConv's own initialisation."""
     torch.manual_seed(0)
     ref, fast = HGTConv(channels, channels, meta, heads=4), FastHGTConv(channels, channels,
                                                                          meta, heads=4)
-    for p in ref.parameters():
+    for p in ref.parameters() if normal else ():
         torch.nn.init.normal_(p)
     fast.load_state_dict(ref.state_dict())
     return ref, fast
@@ -44,29 +50,60 @@ def _grads(module: torch.nn.Module) -> dict[str, torch.Tensor]:
     return {n: p.grad.clone() for n, p in module.named_parameters() if p.grad is not None}
 
 
-def test_fast_hgt_equals_pyg_hgt_outputs_and_gradients():
+def _outputs_and_grads(conv: torch.nn.Module, x: torch.Tensor, edges: dict
+                       ) -> dict[str, torch.Tensor]:
+    """Output and every gradient (parameters, input) of a weighted sum of the output."""
+    x = x.detach().clone().requires_grad_()
+    conv.zero_grad(set_to_none=True)
+    out = conv({"o": x}, edges)["o"]
+    (out * torch.linspace(-1, 1, out.numel(), dtype=out.dtype).view_as(out)).sum().backward()
+    return {"out": out.detach(), **_grads(conv), "x": x.grad}
+
+
+def _scaled_error(got: torch.Tensor, want: torch.Tensor) -> float:
+    got, want = got.detach().double(), want.detach().double()
+    return float((got - want).abs().max() / want.abs().max())
+
+
+@pytest.mark.parametrize("normal", [False, True])
+def test_fast_hgt_equals_pyg_hgt_outputs_and_gradients(normal):
+    """FastHGTConv sums in another order than HGTConv, so both are compared with HGTConv in
+    float64: with HGTConv's initialisation the two float32 layers agree to 1e-5 (relative to
+    each tensor's largest entry); with N(0, 1) weights (logits ~100, a near one-hot softmax)
+    float32 itself is only good to ~3e-5, and no tensor of the fast layer may be further from
+    the float64 result than 1.5 × HGTConv's worst float32 error (+1e-6)."""
     meta = (["o"], [("o", f"r{i}", "o") for i in range(5)])
-    ref, fast = _hgt_pair(meta)
-    x = torch.randn(30, 32, requires_grad=True)
+    ref, fast = _hgt_pair(meta, normal=normal)
+    x = torch.randn(30, 32)
     edges = {("o", f"r{i}", "o"): torch.randint(0, 30, (2, 25)) for i in (0, 3, 4)}
-    outs, grads = [], []
-    for conv in (ref, fast):
-        out = conv({"o": x}, edges)["o"]
-        (out * torch.linspace(-1, 1, out.numel()).view_as(out)).sum().backward()
-        outs.append(out.detach())
-        grads.append({**_grads(conv), "x": x.grad.clone()})
-        x.grad = None
-    torch.testing.assert_close(outs[1], outs[0], atol=1e-5, rtol=1e-5)
-    assert grads[0].keys() == grads[1].keys() and len(grads[0]) > 5
-    for name in grads[0]:
-        torch.testing.assert_close(grads[1][name], grads[0][name], atol=1e-4, rtol=1e-4,
-                                   msg=name)
-    # The grouped fast path (one node type, edges grouped by type) is the same layer.
+    want, got = _outputs_and_grads(ref, x, edges), _outputs_and_grads(fast, x, edges)
+    exact = _outputs_and_grads(copy.deepcopy(ref).double(), x.double(), edges)
+    assert want.keys() == got.keys() == exact.keys() and len(want) > 6
+    # float32's own accuracy on this problem: HGTConv's worst error over all the tensors.
+    rounding = max(_scaled_error(want[name], exact[name]) for name in want)
+    for name in want:
+        if normal:
+            assert _scaled_error(got[name], exact[name]) <= 1.5 * rounding + 1e-6, name
+        else:
+            assert _scaled_error(got[name], want[name]) <= 1e-5, name
+    # The single-node-type path (edge types as one tensor) is the same layer.
     ei = torch.cat(list(edges.values()), 1)
-    grouped = fast.forward_grouped(x, ei, [0, 3, 4], [25, 25, 25])
-    torch.testing.assert_close(grouped, outs[1], atol=1e-6, rtol=1e-6)
+    single = fast.forward_single(x, ei, torch.tensor([0, 3, 4]).repeat_interleave(25))
+    torch.testing.assert_close(single, got["out"], atol=1e-6, rtol=1e-6)
+    # ... also from distinct input rows, outputs only for chosen nodes: node i's input is row
+    # i % 10; edges run from rows to output nodes.
+    types = torch.tensor([0, 3, 4]).repeat_interleave(25)
+    rows = torch.arange(30) % 10
+    plain = fast.forward_single(x[:10][rows], ei, types)
+    every = fast.forward_single(x[:10], torch.stack([ei[0] % 10, ei[1]]), types, out_rows=rows)
+    torch.testing.assert_close(every, plain, atol=1e-6, rtol=1e-6)
+    chosen = torch.tensor([3, 17, 29])
+    into = (ei[1].unsqueeze(1) == chosen).nonzero()  # (edge, output position) pairs
+    some = fast.forward_single(x[:10], torch.stack([ei[0, into[:, 0]] % 10, into[:, 1]]),
+                               types[into[:, 0]], out_rows=rows[chosen])
+    torch.testing.assert_close(some, plain[chosen], atol=1e-6, rtol=1e-6)
     other = {k: v.flip(0) for k, v in edges.items()}
-    assert (fast({"o": x}, other)["o"] - outs[1]).abs().max() > 1e-3  # edges matter
+    assert (fast({"o": x}, other)["o"] - got["out"]).abs().max() > 1e-3  # edges matter
 
 
 def test_fast_hgt_equals_pyg_hgt_with_two_node_types():
@@ -81,24 +118,24 @@ def test_fast_hgt_equals_pyg_hgt_with_two_node_types():
     want, got = ref(x, edges), fast(x, edges)
     assert want.keys() == got.keys() == {"a", "b"}
     for t in want:
-        torch.testing.assert_close(got[t], want[t], atol=1e-5, rtol=1e-5)
+        assert _scaled_error(got[t], want[t]) <= 1e-5, t
 
 
 def test_fast_hgt_acting_path_equals_training_path_across_fused_adam_updates():
     meta = (["o"], [("o", f"r{i}", "o") for i in range(4)])
     _, fast = _hgt_pair(meta)
     x, ei = torch.randn(12, 32), torch.randint(0, 12, (2, 20))
-    args = (x, ei, [1, 2], [12, 8])
+    args = (x, ei, torch.tensor([1] * 12 + [2] * 8))
     with torch.no_grad():
-        before = fast.forward_grouped(*args)
-    torch.testing.assert_close(before, fast.forward_grouped(*args).detach())
+        before = fast.forward_single(*args)
+    torch.testing.assert_close(before, fast.forward_single(*args).detach())
     # Fused Adam updates in place without bumping tensor versions: nothing may be cached.
     opt = torch.optim.Adam(fast.parameters(), lr=0.1, fused=True)
-    fast.forward_grouped(*args).square().sum().backward()
+    fast.forward_single(*args).square().sum().backward()
     opt.step()
     with torch.no_grad():
-        after = fast.forward_grouped(*args)
-    torch.testing.assert_close(after, fast.forward_grouped(*args).detach())
+        after = fast.forward_single(*args)
+    torch.testing.assert_close(after, fast.forward_single(*args).detach())
     assert (after - before).abs().max() > 1e-3
 
 
@@ -223,3 +260,78 @@ def test_sb3_ortho_init_keeps_imagenet_backbone(tmp_path):
     ext.apply(lambda m: torch.nn.init.zeros_(m.weight) if isinstance(m, torch.nn.Conv2d)
               else None)
     assert float(ext.backbone.conv1.weight.abs().sum()) == 0.0
+
+
+def _wl_reference(rows: list, src: list, dst: list, etype: list, rounds: int) -> list:
+    """Node classes by exact Python signatures (own class, sorted incoming (type, class))."""
+    col = [tuple(r) for r in rows]
+    for _ in range(rounds):
+        incoming = [[] for _ in col]
+        for s, d, t in zip(src, dst, etype, strict=True):
+            incoming[d].append((t, col[s]))
+        col = [(c, tuple(sorted(inc))) for c, inc in zip(col, incoming, strict=True)]
+    return col
+
+
+def _same_partition(cls: torch.Tensor, signatures: list) -> bool:
+    pairs = set(zip(cls.tolist(), signatures, strict=True))
+    return len(pairs) == len(set(cls.tolist())) == len(set(signatures))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_node_classes_equal_exact_weisfeiler_lehman_classes(seed):
+    """distinct_rows / refine give exactly the classes of the Python reference: a graph of
+    repeated copies (many equal nodes) with a few extra edges (that split some)."""
+    g = torch.Generator().manual_seed(seed)
+    base = torch.randint(0, 3, (6, 2), generator=g)
+    rows = base.repeat(5, 1)  # 30 nodes, 6 distinct rows
+    src = torch.randint(0, 6, (12,), generator=g)
+    dst = torch.randint(0, 6, (12,), generator=g)
+    src = torch.cat([src + 6 * k for k in range(5)] + [torch.tensor([0, 7])])
+    dst = torch.cat([dst + 6 * k for k in range(5)] + [torch.tensor([13, 25])])
+    etype = torch.cat([torch.randint(0, 3, (12,), generator=g).repeat(5), torch.tensor([1, 2])])
+    cls, rep = distinct_rows(rows)
+    assert _same_partition(cls, _wl_reference(rows.tolist(), [], [], [], 0))
+    assert torch.equal(cls[rep], torch.arange(rep.numel()))
+    for rounds in (1, 2):
+        cls_k, rep_k = cls, rep
+        for _ in range(rounds):
+            cls_k, rep_k = refine(cls_k, rep_k.numel(), src, dst, etype, 3)
+        want = _wl_reference(rows.tolist(), src.tolist(), dst.tolist(), etype.tolist(), rounds)
+        assert _same_partition(cls_k, want)
+        assert rep_k.numel() < 30  # the copies collapse
+
+
+def test_node_class_hash_collisions_fall_back_to_one_class_per_node(monkeypatch):
+    """With a hash that collides always, nodes of equal rows and degree but different
+    neighbours must not be merged: refine notices and returns one class per node."""
+    monkeypatch.setattr(node_classes, "_PRIME", 1)  # every hash is 0
+    cls = torch.tensor([0, 0, 1, 2])
+    src, dst, etype = torch.tensor([2, 3]), torch.tensor([0, 1]), torch.tensor([0, 0])
+    new, rep = refine(cls, 3, src, dst, etype, 1)
+    assert torch.equal(new, torch.arange(4)) and torch.equal(rep, torch.arange(4))
+
+
+def test_graph_encoder_dedupe_equals_plain_outputs_and_gradients():
+    """Encoding each class of equal nodes once (the default in batches) gives the plain
+    per-node encoder's outputs and gradients to 1e-5, on consecutive steps that repeat most
+    of the GSSG."""
+    torch.manual_seed(0)
+    _, obs = _observations()
+    enc = GraphEncoder(hidden=64, heads=4)
+    batch = _graph_batch(obs, "gssg")
+    results = []
+    for dedupe in (False, True):
+        enc.dedupe = dedupe
+        enc.zero_grad(set_to_none=True)
+        out = enc(*batch)
+        (out * torch.linspace(-1, 1, out.numel()).view_as(out)).sum().backward()
+        results.append({"out": out.detach(), **_grads(enc)})
+    plain, deduped = results
+    assert plain.keys() == deduped.keys() and len(plain) > 10
+    for name in plain:
+        assert _scaled_error(deduped[name], plain[name]) <= 1e-5, name
+    # ... and the batch does repeat: fewer classes than nodes after both layers.
+    mask = batch[2].bool()
+    rows = torch.cat([batch[0][mask].unsqueeze(1), batch[1][mask]], 1)
+    assert distinct_rows(rows)[1].numel() < 0.6 * int(mask.sum())

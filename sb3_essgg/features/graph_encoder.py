@@ -13,6 +13,7 @@ from torch import nn
 
 from sb3_essgg.features._pyg import AttentionalAggregation
 from sb3_essgg.features.hgt import FastHGTConv
+from sb3_essgg.features.node_classes import distinct_rows, refine
 from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES
 
 NODE = "object"
@@ -58,15 +59,20 @@ class GraphEncoder(nn.Module):
         graphs_per_pass: larger batches are encoded in slices of this many graphs (same
             result): the per-edge tensors of ~100 scene graphs stay in cache, which made a
             400-graph forward + backward ≈ 20 % faster on a CPU than one pass.
+        dedupe: in batches of several graphs, run each HGT layer once per class of nodes whose
+            outputs are provably equal (:mod:`~sb3_essgg.features.node_classes`; consecutive
+            steps share most of the GSSG) and gather; the same result to float rounding.
     """
 
     def __init__(self, hidden: int = 256, heads: int = 4, layers: int = 2,
                  n_types: int = len(OBJECT_TYPES), n_relations: int = len(RELATION_TYPES),
-                 node_features: int = 4, graphs_per_pass: int = 100) -> None:
+                 node_features: int = 4, graphs_per_pass: int = 100,
+                 dedupe: bool = True) -> None:
         super().__init__()
         if graphs_per_pass < 1:
             raise ValueError(f"graphs_per_pass={graphs_per_pass!r}: expected ≥ 1")
         self.graphs_per_pass = graphs_per_pass
+        self.dedupe = bool(dedupe)
         self.hidden, self.n_relations = hidden, n_relations
         self.out_dim = 2 * hidden
         self.type_embedding = nn.Embedding(n_types, hidden)
@@ -104,24 +110,54 @@ class GraphEncoder(nn.Module):
             node_mask, edge_index.long(), edge_mask)
         types = node_types.reshape(-1)[node_sel].long()
         feats = node_features.reshape(-1, node_features.shape[-1])[node_sel]
-        x = self.type_embedding(types) + self.feature_proj(feats)
         rel = edge_types.reshape(-1)[edge_sel].long()
-        if x.shape[0] > 0:
-            # Edges grouped by relation (stable sort), then the reverses in the same order;
-            # only relation types present in the batch are passed to the convolutions.
-            order = torch.argsort(rel, stable=True)
-            fwd = edges[:, order]
-            grouped = torch.cat([fwd, fwd.flip(0)], 1)
-            counts = torch.bincount(rel, minlength=self.n_relations).tolist()
-            present = [i for i, c in enumerate(counts) if c]
-            n_present = [counts[i] for i in present]
-            type_ids = present + [self.n_relations + i for i in present]
-            for conv in self.convs:
-                x = conv.forward_grouped(x, grouped, type_ids, n_present * 2, NODE)
-        node_summary = self.node_pool(x, node_batch, dim_size=b)
+        x, cls = self._node_states(types, feats, edges, rel, dedupe=self.dedupe and b > 1)
+        if cls is not None:  # node states as rows + a row per node: gather only where needed
+            edges = cls[edges]
+            node_summary = self.node_pool(x.index_select(0, cls), node_batch, dim_size=b)
+        else:
+            node_summary = self.node_pool(x, node_batch, dim_size=b)
         edge_vec = self._edge_vectors(x, edges, rel)
         edge_summary = self.edge_pool(edge_vec, edge_batch, dim_size=b)
         return torch.cat([node_summary, edge_summary], dim=-1)
+
+    def _node_states(self, types: torch.Tensor, feats: torch.Tensor, edges: torch.Tensor,
+                     rel: torch.Tensor, dedupe: bool) -> tuple[torch.Tensor, torch.Tensor | None]:
+        """The HGT layers' output per node, as (rows, row of each node).
+
+        Args:
+            types: (V,) long. feats: (V, F). edges: (2, L) long. rel: (L,) long relations.
+            dedupe: run every layer once per class of nodes with provably equal outputs
+                (:mod:`~sb3_essgg.features.node_classes`) instead of once per node.
+
+        Returns:
+            ``rows`` (U, hidden) and ``cls`` (V,) long with node v's state ``rows[cls[v]]``;
+            without dedupe U = V and ``cls`` is None (row v is node v).
+        """
+        # Every relation is an edge type and its reverse another (``rev_<relation>``).
+        src = torch.cat([edges[0], edges[1]])
+        dst = torch.cat([edges[1], edges[0]])
+        both_types = torch.cat([rel, rel + self.n_relations])
+        if not dedupe or types.shape[0] == 0:
+            x = self.type_embedding(types) + self.feature_proj(feats)
+            for conv in self.convs:
+                x = conv.forward_single(x, torch.stack([src, dst]), both_types, NODE)
+            return x, None
+        cls, rep = distinct_rows(torch.cat([types.unsqueeze(1).to(feats.dtype), feats], 1))
+        x = self.type_embedding(types.index_select(0, rep)) + self.feature_proj(
+            feats.index_select(0, rep))
+        for conv in self.convs:
+            new_cls, new_rep = refine(cls, x.shape[0], src, dst, both_types,
+                                      2 * self.n_relations)
+            # Only the representatives' incoming edges: src as input rows, dst as outputs.
+            into_rep = torch.zeros(cls.shape[0], dtype=torch.bool, device=cls.device)
+            into_rep[new_rep] = True
+            keep = into_rep.index_select(0, dst)
+            ei = torch.stack([cls.index_select(0, src[keep]), new_cls.index_select(0, dst[keep])])
+            x = conv.forward_single(x, ei, both_types[keep], NODE,
+                                    out_rows=cls.index_select(0, new_rep))
+            cls = new_cls
+        return x, cls
 
     def _edge_vectors(self, x: torch.Tensor, edges: torch.Tensor, rel: torch.Tensor
                       ) -> torch.Tensor:

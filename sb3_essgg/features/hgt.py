@@ -4,17 +4,24 @@ Without pyg-lib, ``HGTConv`` copies *every* source node once per edge type and a
 per-(head, edge type) key/value matrices through ``HeteroLinear.forward_naive``, a Python loop
 whose backward copies one large tensor per (head, edge type) pair: seconds per batch with
 46 edge types × 4 heads on CPU. :class:`FastHGTConv` keeps HGTConv's parameters, state dict and
-arithmetic, and only changes *where* and *how often* things are computed:
+arithmetic, and only changes *where*, *how often* and *in how many calls* things are computed:
 
-* the relation transform is applied per edge (``k_j W_k[r]``, ``v_j W_v[r]``) instead of per
-  node × edge type — the same arithmetic on far fewer rows;
-* all edges are gathered once (one ``index_select`` for keys and values together) and grouped
-  by edge type, so each type costs one small batched matmul on a contiguous slice; the backward
-  is one ``index_add`` instead of one full-size gradient tensor per edge type;
+* the relation matrices act once per distinct (edge type, destination node) — a *group* —
+  instead of once per edge: the attention logit ``q_i·(k_j W_k[r])`` equals
+  ``(q_i W_k[r]ᵀ)·k_j``, so the query is transformed per group; HGT's message
+  ``α_e v_j W_v[r]`` is linear in ``v_j``, so ``Σ_e α_e v_j W_v[r] = (Σ_e α_e v_j) W_v[r]``:
+  values are summed per group first and transformed after;
+* with gradients, the transforms of all edge types present run as one batched matmul over a
+  type-padded block when padding wastes little, else one matmul per type on one gather of the
+  matrices; without gradients (acting) one matmul per type on the matrices in place — copying
+  the present types' matrices (≈ 1 MB a layer) cost more than the calls it saves;
+* optionally outputs only for given nodes, each naming its input row (``out_rows``): the graph
+  encoder computes each class of provably equal nodes once (:mod:`.node_classes`);
 * the attention softmax and the sum aggregation use PyG's ``softmax`` and ``scatter`` directly
   (what ``HGTConv.message`` and its ``aggr="add"`` do), without the ``propagate`` machinery.
 
-A test checks equality with ``HGTConv`` (outputs and gradients) to 1e-5.
+Summation order differs from HGTConv's, so results agree to float rounding: tests check
+outputs and gradients against ``HGTConv`` to 1e-5.
 """
 
 from __future__ import annotations
@@ -26,14 +33,19 @@ from torch import Tensor
 
 from sb3_essgg.features._pyg import HGTConv, scatter, softmax
 
+#: A type-padded block may hold at most this many times the real rows (else: one matmul per type).
+PAD_WASTE = 2.0
+#: Below this many rows the padded block is used whatever the waste (few rows: calls dominate).
+SMALL_ROWS = 512
+
 
 class FastHGTConv(HGTConv):
     """Drop-in :class:`torch_geometric.nn.HGTConv` (same arguments and parameters).
 
     ``forward(x_dict, edge_index_dict)``: node features per type (N_t, C) and edge indices
     per edge type (2, L_t) → output features per destination node type (N_t, out_channels).
-    :meth:`forward_grouped` is the same layer for graphs with a single node type whose edges
-    are already grouped by edge type (no dictionaries, fewer small ops).
+    :meth:`forward_single` is the same layer for graphs with a single node type, with the edge
+    types as one tensor (no dictionaries, fewer small ops).
     """
 
     def forward(self, x_dict: dict[str, Tensor], edge_index_dict: dict[tuple, Tensor]
@@ -41,17 +53,16 @@ class FastHGTConv(HGTConv):
         kqv = self.kqv_lin(x_dict)
         # HGTConv's own helper: node types concatenated in x_dict order, with their offsets.
         kqv_all, offset = self._cat({t: kqv[t] for t in x_dict})
-        srcs, dsts, type_ids, counts = [], [], [], []
+        long = dict(dtype=torch.long, device=kqv_all.device)
+        srcs, dsts, types = [torch.zeros(0, **long)], [torch.zeros(0, **long)], [
+            torch.zeros(0, **long)]
         for edge_type, ei in edge_index_dict.items():
             src, _, dst = edge_type
             srcs.append(ei[0] + offset[src])
             dsts.append(ei[1] + offset[dst])
-            type_ids.append(self.edge_types_map[edge_type])
-            counts.append(ei.size(1))
-        long = dict(dtype=torch.long, device=kqv_all.device)
-        src = torch.cat(srcs) if srcs else torch.zeros(0, **long)
-        dst = torch.cat(dsts) if dsts else torch.zeros(0, **long)
-        agg = self._attend(kqv_all, src, dst, type_ids, counts, kqv_all.size(0))
+            types.append(torch.full((ei.size(1),), self.edge_types_map[edge_type], **long))
+        agg = self._attend(kqv_all, None, torch.cat(srcs), torch.cat(dsts), torch.cat(types),
+                           kqv_all.size(0))
         out_dict = {}
         for node_type, x in x_dict.items():
             if node_type in self.dst_node_types:
@@ -59,16 +70,30 @@ class FastHGTConv(HGTConv):
         a_dict = self.out_lin({k: torch.nn.functional.gelu(v) for k, v in out_dict.items()})
         return {t: self._skip(t, a_dict[t], x_dict[t]) for t in out_dict}
 
-    def forward_grouped(self, x: Tensor, edge_index: Tensor, type_ids: list[int],
-                        counts: list[int], node_type: str | None = None) -> Tensor:
-        """One node type; ``edge_index`` (2, L) holds the edges of edge type ``type_ids[0]``
-        first (``counts[0]`` of them), then those of ``type_ids[1]``, …; ``type_ids`` index
-        ``self.edge_types``. x (N, C) → (N, out_channels)."""
+    def forward_single(self, x: Tensor, edge_index: Tensor, edge_type: Tensor,
+                       node_type: str | None = None, out_rows: Tensor | None = None
+                       ) -> Tensor:
+        """The layer for one node type.
+
+        Args:
+            x: (R, C) input rows.
+            edge_index: (2, L) long: source row of ``x``, destination output node.
+            edge_type: (L,) long, each edge's index into ``self.edge_types``.
+            node_type: the node type (default: the only one).
+            out_rows: optional (U,) long, the input row of each output node (its own query
+                and skip input). Default: one output per row of ``x`` (the plain layer).
+                With it, nodes known to have equal outputs are computed once (see
+                :mod:`sb3_essgg.features.node_classes`).
+
+        Returns:
+            (U, out_channels), U = R without ``out_rows``.
+        """
         node_type = node_type or self.node_types[0]
-        kqv = self.kqv_lin({node_type: x})[node_type]
-        agg = self._attend(kqv, edge_index[0], edge_index[1], type_ids, counts, x.size(0))
-        a = self.out_lin({node_type: torch.nn.functional.gelu(agg)})[node_type]
-        return self._skip(node_type, a, x)
+        kqv = self.kqv_lin.lins[node_type](x)  # HeteroDictLinear's one Linear, without dicts
+        n = x.size(0) if out_rows is None else out_rows.size(0)
+        agg = self._attend(kqv, out_rows, edge_index[0], edge_index[1], edge_type, n)
+        a = self.out_lin.lins[node_type](torch.nn.functional.gelu(agg))
+        return self._skip(node_type, a, x if out_rows is None else x.index_select(0, out_rows))
 
     def _skip(self, node_type: str, out: Tensor, x: Tensor) -> Tensor:
         if out.size(-1) == x.size(-1):
@@ -76,47 +101,79 @@ class FastHGTConv(HGTConv):
             out = alpha * out + (1 - alpha) * x
         return out
 
-    def _attend(self, kqv: Tensor, src: Tensor, dst: Tensor, type_ids: list[int],
-                counts: list[int], n_nodes: int) -> Tensor:
-        """HGT attention + sum aggregation. kqv (N, 3F) as ``kqv_lin`` gives it (k | q | v);
-        src/dst (L,) global node indices grouped by edge type → (N, F)."""
+    def _attend(self, kqv: Tensor, out_rows: Tensor | None, src: Tensor, dst: Tensor,
+                edge_type: Tensor, n_nodes: int) -> Tensor:
+        """HGT attention + sum aggregation.
+
+        kqv (R, 3F) as ``kqv_lin`` gives it (k | q | v) per row; ``out_rows`` (N,) the row of
+        each output node (None: row = node); src (L,) rows, dst (L,) output nodes; edge_type
+        (L,) → (N, F). Internally head-major: (H, rows, D).
+        """
         h, d = self.heads, self.out_channels // self.heads
         if src.numel() == 0:  # no edges: every node aggregates nothing, as in HGTConv
             return kqv.new_zeros(n_nodes, self.out_channels)
-        # unbind (not slicing) so that the backward is one stack, not one zero-filled
-        # full-size gradient per slice.
-        k, q, v = kqv.view(-1, 3, h, d).unbind(1)
-        kv = torch.stack([k, v], 1).view(-1, 2 * h, d).index_select(0, src)  # (L, 2H, D)
-        k_rel, v_rel = self._relation_transform(kv.split(counts), type_ids)  # (H, L, D)
-        p = torch.cat([self.p_rel["__".join(self.edge_types[t])] for t in type_ids], 0)
-        p = p.repeat_interleave(torch.as_tensor(counts, device=kqv.device), dim=0)
-        alpha = (q.index_select(0, dst) * k_rel.transpose(0, 1)).sum(-1) * p / math.sqrt(d)
-        alpha = softmax(alpha, dst, num_nodes=n_nodes)  # (L, H)
-        msg = v_rel.transpose(0, 1) * alpha.unsqueeze(-1)
-        out = scatter(msg, dst, dim=0, dim_size=n_nodes, reduce="sum")
-        return out.reshape(n_nodes, self.out_channels)
+        n_types = len(self.edge_types)
+        k, q, v = kqv.view(-1, 3, h, d).permute(1, 2, 0, 3).unbind(0)  # (H, R, D) each
+        # Groups = distinct (edge type, destination), sorted by type. Keys: q_i·(k_j W_k[r]) =
+        # (q_i W_k[r]ᵀ)·k_j, so queries are transformed once per group; values are summed per
+        # group first and transformed after (the message is linear in v_j).
+        groups, group_of_edge = torch.unique(edge_type * n_nodes + dst, return_inverse=True)
+        g_dst = groups % n_nodes
+        g_row = g_dst if out_rows is None else out_rows.index_select(0, g_dst)
+        blocks = _TypeBlocks(groups // n_nodes)
+        wk = self.k_rel.weight.view(h, n_types, d, d)  # HeteroLinear type = head·n_types + r
+        wv = self.v_rel.weight.view(h, n_types, d, d)
+        q_rel = blocks.matmul(q.index_select(1, g_row), wk.transpose(-1, -2))  # (H, G, D)
+        # Only the present types' priors enter the graph: an absent type's prior keeps no
+        # gradient (None, as in HGTConv), so optimisers skip it as they do today.
+        p = torch.cat([self.p_rel["__".join(self.edge_types[t])]
+                       for t in blocks.present.tolist()])  # (P, H)
+        p = p.t().index_select(1, blocks.position.index_select(0, group_of_edge))  # (H, L)
+        alpha = (q_rel.index_select(1, group_of_edge) * k.index_select(1, src)).sum(-1)
+        alpha = softmax(alpha * p / math.sqrt(d), dst, num_nodes=n_nodes, dim=1)  # (H, L)
+        msg = v.index_select(1, src) * alpha.unsqueeze(-1)  # (H, L, D)
+        summed = scatter(msg, group_of_edge, dim=1, dim_size=groups.numel(), reduce="sum")
+        out = scatter(blocks.matmul(summed, wv), g_dst, dim=1, dim_size=n_nodes, reduce="sum")
+        return out.permute(1, 0, 2).reshape(n_nodes, self.out_channels)
 
-    def _relation_transform(self, chunks: tuple[Tensor, ...], type_ids: list[int]
-                            ) -> tuple[Tensor, Tensor]:
-        """Keys and values of the edges times their type's per-head matrices.
 
-        ``chunks``: per edge type t (in ``type_ids`` order) its (n_t, 2H, D) keys ‖ values.
-        Returns (k_rel, v_rel), each (H, L, D) with the edges in chunk order.
+class _TypeBlocks:
+    """Rows sorted by edge type, laid out for per-type matrix products.
 
-        HeteroLinear's type index of (head, edge type) is ``head * n_types + type``, so its
-        weight viewed as (H, n_types, D, D) holds each edge type's per-head matrices. With
-        gradients, the listed types' matrices are gathered once (the backward is one
-        ``index_add``, not a full-size zero-filled gradient per type); without (acting), the
-        matrices are read in place (no per-call copies of the weights).
-        """
-        h, d, n = self.heads, self.out_channels // self.heads, len(self.edge_types)
-        wk, wv = self.k_rel.weight.view(h, n, d, d), self.v_rel.weight.view(h, n, d, d)
-        rows = [chunk.transpose(0, 1) for chunk in chunks]  # (2H, n_t, D) each
-        if torch.is_grad_enabled() and (wk.requires_grad or wv.requires_grad):
-            types = torch.as_tensor(type_ids, device=wk.device)
-            w = torch.cat([wk.index_select(1, types), wv.index_select(1, types)], 0)
-            parts = [torch.bmm(r, w_t) for r, w_t in zip(rows, w.unbind(1), strict=True)]
-            return torch.cat(parts, 1).view(2, h, -1, d).unbind(0)
-        pairs = list(zip(rows, type_ids, strict=True))
-        return (torch.cat([torch.bmm(r[:h], wk[:, t]) for r, t in pairs], 1),
-                torch.cat([torch.bmm(r[h:], wv[:, t]) for r, t in pairs], 1))
+    ``types`` (G,) long, sorted. :attr:`present` (P,) the types that occur, :attr:`position`
+    (G,) each row's index into ``present``. :meth:`matmul` multiplies, with gradients, in one
+    batched matmul over a (present types × longest run) block when the block is small or
+    mostly real rows; otherwise one matmul per present type.
+    """
+
+    def __init__(self, types: Tensor) -> None:
+        self.present, counts = torch.unique_consecutive(types, return_counts=True)
+        self.sizes = counts.tolist()
+        n, n_present, device = types.numel(), len(self.sizes), types.device
+        self.position = torch.repeat_interleave(torch.arange(n_present, device=device), counts,
+                                                output_size=n)
+        self.longest = max(self.sizes)
+        self.padded = torch.is_grad_enabled() and n_present * self.longest <= max(
+            PAD_WASTE * n, SMALL_ROWS)
+        if self.padded:  # slot of row i: its type's block row, then its rank within the type
+            starts = torch.cumsum(counts, 0) - counts
+            shift = torch.arange(n_present, device=device) * self.longest - starts
+            self.slot = torch.arange(n, device=device) + shift.index_select(0, self.position)
+
+    def matmul(self, rows: Tensor, weight: Tensor) -> Tensor:
+        """rows (H, G, D) × weight (H, T, D, D) of each row's type → (H, G, D)."""
+        h, n, d = rows.shape
+        if self.padded:
+            p = len(self.sizes)
+            w = weight.index_select(1, self.present).reshape(h * p, d, d)
+            block = rows.new_zeros(h, p * self.longest, d).index_copy(1, self.slot, rows)
+            out = torch.bmm(block.view(h * p, self.longest, d), w)
+            return out.view(h, p * self.longest, d).index_select(1, self.slot)
+        if torch.is_grad_enabled():
+            # One gather of the present types' matrices: its backward is one index_add, not a
+            # zero-filled full-size gradient per type.
+            mats = weight.index_select(1, self.present).unbind(1)
+        else:  # no gradient: read the matrices in place, no copies
+            mats = [weight[:, t] for t in self.present.tolist()]
+        return torch.cat([torch.bmm(part, m) for part, m in
+                          zip(rows.split(self.sizes, 1), mats, strict=True)], 1)
