@@ -2,6 +2,7 @@
 
     python bench/extractor_throughput.py [--batches 1 40 400] [--threads 2] [--repeats 3]
         [--modes finetune frozen cached none] [--graph-layers 2] [--acting-graph 4 10]
+        [--compile] [--no-dedupe]
 
 For each vision mode (``finetune``, ``frozen``, ``cached``, ``none``) and batch size: samples/s
 of the forward pass (no grad) and of forward + backward (training), on real ``ESSGG-v0``
@@ -15,6 +16,10 @@ dispatched by one call (counted with a ``TorchDispatchMode``; views included), w
 ``top_ops`` of the forward. Unlike the timings they do not depend on the machine's load, and at
 small batches (acting) the time per step is roughly proportional to them — the number to bring
 down for issue 15.
+
+``--compile`` times ``torch.compile(model, dynamic=True)`` (inductor) instead of the eager model
+and adds ``compile_s``, the first batch-1 call's time (compilation); ``--no-dedupe`` turns the
+graph encoders' equal-node classes off (``GraphEncoder.dedupe``), the per-node computation.
 
 ``--acting-graph B ...`` compares, per acting batch B (= envs), the two ways an on-policy update
 can get its features for the largest batch's steps, in ms per step: ``re_encode`` (acting
@@ -115,6 +120,10 @@ def main() -> None:
                         choices=("finetune", "frozen", "cached", "none"))
     parser.add_argument("--graph-layers", type=int, default=2,
                         help="HGT layers per graph encoder (project default 2)")
+    parser.add_argument("--compile", action="store_true",
+                        help="time torch.compile(model, dynamic=True) instead of eager")
+    parser.add_argument("--no-dedupe", action="store_true",
+                        help="graph encoders without equal-node classes (per-node layers)")
     parser.add_argument("--acting-graph", type=int, nargs="*", default=[], metavar="ENVS",
                         help="acting batch sizes for the re-encode vs keep-graph comparison")
     args = parser.parse_args()
@@ -128,7 +137,15 @@ def main() -> None:
                 and (k != "rgb_features" or vision == "cached")]
         sub = spaces.Dict({k: space[k] for k in keys})
         model = ESSGGExtractor(sub, vision=vision, graph_layers=args.graph_layers).train()
+        model.lssg.dedupe = model.gssg.dedupe = not args.no_dedupe
         results[vision] = {"features_dim": model.features_dim}
+        if args.compile:
+            model = torch.compile(model, dynamic=True)
+            first = preprocess_obs({k: torch.as_tensor(data[k][:1]) for k in keys}, sub)
+            t0 = time.perf_counter()
+            with torch.no_grad():
+                model(first)
+            results[vision]["compile_s"] = round(time.perf_counter() - t0, 1)
         for b in args.batches:
             batch = preprocess_obs({k: torch.as_tensor(data[k][:b]) for k in keys}, sub)
 
@@ -155,6 +172,7 @@ def main() -> None:
                 for e in args.acting_graph}
     out = {"bench": "extractor_throughput", "version": sb3_essgg.__version__,
            "threads": args.threads, "graph_layers": args.graph_layers, "image_size": 224,
+           "compile": args.compile, "dedupe": not args.no_dedupe,
            "results": results}
     if {"cached", "frozen"} <= set(args.modes):
         b1 = f"batch_{args.batches[0]}"
