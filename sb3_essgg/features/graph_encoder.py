@@ -57,8 +57,10 @@ class GraphEncoder(nn.Module):
         n_types / n_relations: vocabulary sizes (default: the shipped ones).
         node_features: per-node float features in the observation (x, y, z, visibility).
         graphs_per_pass: larger batches are encoded in slices of this many graphs (same
-            result): the per-edge tensors of ~100 scene graphs stay in cache, which made a
-            400-graph forward + backward ≈ 20 % faster on a CPU than one pass.
+            result), so the per-edge tensors stay in cache. With the equal-node classes a
+            10-env × 40-step update (time-major) measured 4.4–4.9 ms a step with 200 per
+            pass against 5.2–5.5 with 100 and 5.1–5.4 with one pass of 400 (forward +
+            backward, vision none, 1 thread).
         dedupe: in batches of several graphs, run each HGT layer once per class of nodes whose
             outputs are provably equal (:mod:`~sb3_essgg.features.node_classes`; consecutive
             steps share most of the GSSG) and gather; the same result to float rounding.
@@ -66,7 +68,7 @@ class GraphEncoder(nn.Module):
 
     def __init__(self, hidden: int = 256, heads: int = 4, layers: int = 2,
                  n_types: int = len(OBJECT_TYPES), n_relations: int = len(RELATION_TYPES),
-                 node_features: int = 4, graphs_per_pass: int = 100,
+                 node_features: int = 4, graphs_per_pass: int = 200,
                  dedupe: bool = True) -> None:
         super().__init__()
         if graphs_per_pass < 1:
@@ -111,7 +113,9 @@ class GraphEncoder(nn.Module):
         types = node_types.reshape(-1)[node_sel].long()
         feats = node_features.reshape(-1, node_features.shape[-1])[node_sel]
         rel = edge_types.reshape(-1)[edge_sel].long()
-        x, cls = self._node_states(types, feats, edges, rel, dedupe=self.dedupe and b > 1)
+        # Classes pay off in training batches of consecutive steps, not across acting envs.
+        dedupe = self.dedupe and b > 1 and torch.is_grad_enabled()
+        x, cls = self._node_states(types, feats, edges, rel, dedupe=dedupe)
         if cls is not None:  # node states as rows + a row per node: gather only where needed
             edges = cls[edges]
             node_summary = self.node_pool(x.index_select(0, cls), node_batch, dim_size=b)
