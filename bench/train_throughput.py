@@ -20,7 +20,9 @@ ratio a design that encodes each step once to act and again to learn can reach;
 ``thesis_protocol_min`` = 266k steps (1000 macro-episodes × 10 kitchens) ÷ ``steps_per_s``
 (target ≤ 30 with cached vision) and ``peak_rss_mb``. Issue 15's terms: ``model_work_ms_per_step``
 = the whole policy's acting forward per env step (``ms_per_step.acting_policy``) + the
-update's forward + backward share (``limit_fwd_bwd``); ``overhead_fraction`` = 1 − model work ÷
+update's forward + backward share (``limit_fwd_bwd`` × ``trained_steps_fraction``, the steps
+trained per step acted: below 1 for REINFORCE with several envs, which drops the episodes still
+running at an update); ``overhead_fraction`` = 1 − model work ÷
 measured ms per step (target ≤ 0.15); ``protocol_minutes`` (= ``thesis_protocol_min``).
 """
 
@@ -179,14 +181,18 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
     act_ms = 1e3 * timed_s["extractor"] / steps
     policy_act_ms = 1e3 * timed_s["policy"] / steps
     # issue 15's model work: the necessary arithmetic per env step = acting forward + the
-    # update's forward + backward share; everything else (env, buffers, Python, SB3) is overhead
-    model_work_ms = policy_act_ms + 1e3 / limit
+    # update's forward + backward share; everything else (env, buffers, Python, SB3) is overhead.
+    # The share is per *trained* step: REINFORCE drops the episodes still running at an update
+    # (several envs), so fewer steps are trained than acted.
+    trained = sum(batch) / steps
+    model_work_ms = policy_act_ms + trained * 1e3 / limit
     return {
         "model_work_ms_per_step": round(model_work_ms, 2),
         "overhead_fraction": round(1 - model_work_ms / (1e3 / sps), 3),
         "protocol_minutes": round(THESIS_STEPS / sps / 60, 1),
         "steps_per_s": round(sps, 2), "limit_steps_per_s": round(limit, 2),
         "ratio_to_limit": round(sps / limit, 3),
+        "trained_steps_fraction": round(trained, 3),
         # per env step: the extractor's forward while acting, the whole rollout, the update,
         # and the limit's forward + backward; the last ratio is the best any implementation
         # that recomputes the features in the update could reach (acting forward only)
