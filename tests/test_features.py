@@ -14,7 +14,13 @@ from torch_geometric.nn import HGTConv
 
 import sb3_essgg  # noqa: F401
 from sb3_essgg.envs.observation import GRAPH_KEYS
-from sb3_essgg.features import ESSGGExtractor, FastHGTConv, GraphEncoder, node_classes
+from sb3_essgg.features import (
+    ESSGGExtractor,
+    FastHGTConv,
+    GraphEncoder,
+    graph_encoder,
+    node_classes,
+)
 from sb3_essgg.features.node_classes import distinct_rows, refine
 
 
@@ -312,7 +318,7 @@ def test_node_class_hash_collisions_fall_back_to_one_class_per_node(monkeypatch)
     assert torch.equal(new, torch.arange(4)) and torch.equal(rep, torch.arange(4))
 
 
-def test_graph_encoder_dedupe_equals_plain_outputs_and_gradients():
+def test_graph_encoder_dedupe_equals_plain_outputs_and_gradients(monkeypatch):
     """Encoding each class of equal nodes once (the default in batches) gives the plain
     per-node encoder's outputs and gradients to 1e-5, on consecutive steps that repeat most
     of the GSSG."""
@@ -331,6 +337,16 @@ def test_graph_encoder_dedupe_equals_plain_outputs_and_gradients():
     assert plain.keys() == deduped.keys() and len(plain) > 10
     for name in plain:
         assert _scaled_error(deduped[name], plain[name]) <= 1e-5, name
+    # Without gradients the classes are used from NO_GRAD_DEDUPE_MIN graphs on: same output.
+    calls = []
+    monkeypatch.setattr(graph_encoder, "refine", lambda *a: calls.append(1) or refine(*a))
+    with torch.no_grad():
+        enc.dedupe = True
+        torch.testing.assert_close(enc(*batch), plain["out"], atol=1e-6, rtol=1e-5)
+        assert not calls  # 8 graphs: the per-node path
+        monkeypatch.setattr(graph_encoder, "NO_GRAD_DEDUPE_MIN", 2)
+        torch.testing.assert_close(enc(*batch), plain["out"], atol=1e-6, rtol=1e-5)
+        assert len(calls) == 2  # one refinement per layer
     # ... and the batch does repeat: fewer classes than nodes after both layers.
     mask = batch[2].bool()
     rows = torch.cat([batch[0][mask].unsqueeze(1), batch[1][mask]], 1)

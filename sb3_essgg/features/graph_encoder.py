@@ -17,6 +17,9 @@ from sb3_essgg.features.node_classes import distinct_rows, refine
 from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES
 
 NODE = "object"
+#: Without gradients (acting, evaluation) equal-node classes are used from this many graphs on:
+#: acting batches are one graph per env and gain nothing from them.
+NO_GRAD_DEDUPE_MIN = 32
 
 
 def flatten_padded(node_mask: torch.Tensor, edge_index: torch.Tensor, edge_mask: torch.Tensor
@@ -61,7 +64,8 @@ class GraphEncoder(nn.Module):
             10-env × 40-step update (time-major) measured 4.4–4.9 ms a step with 200 per
             pass against 5.2–5.5 with 100 and 5.1–5.4 with one pass of 400 (forward +
             backward, vision none, 1 thread).
-        dedupe: in batches of several graphs, run each HGT layer once per class of nodes whose
+        dedupe: in batches of several graphs (with gradients, or at least
+            ``NO_GRAD_DEDUPE_MIN`` without), run each HGT layer once per class of nodes whose
             outputs are provably equal (:mod:`~sb3_essgg.features.node_classes`; consecutive
             steps share most of the GSSG) and gather; the same result to float rounding.
     """
@@ -113,8 +117,9 @@ class GraphEncoder(nn.Module):
         types = node_types.reshape(-1)[node_sel].long()
         feats = node_features.reshape(-1, node_features.shape[-1])[node_sel]
         rel = edge_types.reshape(-1)[edge_sel].long()
-        # Classes pay off in training batches of consecutive steps, not across acting envs.
-        dedupe = self.dedupe and b > 1 and torch.is_grad_enabled()
+        # Classes pay off in training batches of consecutive steps and in large no-grad batches
+        # of stored steps, not in acting batches (one graph per env, different graphs).
+        dedupe = self.dedupe and b > 1 and (torch.is_grad_enabled() or b >= NO_GRAD_DEDUPE_MIN)
         x, cls = self._node_states(types, feats, edges, rel, dedupe=dedupe)
         if cls is not None:  # node states as rows + a row per node: gather only where needed
             edges = cls[edges]
