@@ -87,27 +87,27 @@ def test_fast_hgt_equals_pyg_hgt_outputs_and_gradients(normal):
     assert want.keys() == got.keys() == exact.keys() and len(want) > 6
     # float32's own accuracy on this problem: HGTConv's worst error over all the tensors.
     rounding = max(_scaled_error(want[name], exact[name]) for name in want)
+    tol = 1.5 * rounding + 1e-6 if normal else 1e-5
     for name in want:
-        if normal:
-            assert _scaled_error(got[name], exact[name]) <= 1.5 * rounding + 1e-6, name
-        else:
-            assert _scaled_error(got[name], want[name]) <= 1e-5, name
+        assert _scaled_error(got[name], exact[name] if normal else want[name]) <= tol, name
     # The single-node-type path (edge types as one tensor) is the same layer.
     ei = torch.cat(list(edges.values()), 1)
     single = fast.forward_single(x, ei, torch.tensor([0, 3, 4]).repeat_interleave(25))
-    torch.testing.assert_close(single, got["out"], atol=1e-6, rtol=1e-6)
+    # (other row counts → other matmul blockings, and with N(0, 1) weights rounding grows:
+    # the same tolerance as above, on the scale of the output)
+    assert _scaled_error(single, got["out"]) <= tol
     # ... also from distinct input rows, outputs only for chosen nodes: node i's input is row
     # i % 10; edges run from rows to output nodes.
     types = torch.tensor([0, 3, 4]).repeat_interleave(25)
     rows = torch.arange(30) % 10
     plain = fast.forward_single(x[:10][rows], ei, types)
     every = fast.forward_single(x[:10], torch.stack([ei[0] % 10, ei[1]]), types, out_rows=rows)
-    torch.testing.assert_close(every, plain, atol=1e-6, rtol=1e-6)
+    assert _scaled_error(every, plain) <= tol
     chosen = torch.tensor([3, 17, 29])
     into = (ei[1].unsqueeze(1) == chosen).nonzero()  # (edge, output position) pairs
     some = fast.forward_single(x[:10], torch.stack([ei[0, into[:, 0]] % 10, into[:, 1]]),
                                types[into[:, 0]], out_rows=rows[chosen])
-    torch.testing.assert_close(some, plain[chosen], atol=1e-6, rtol=1e-6)
+    assert _scaled_error(some, plain[chosen]) <= tol
     other = {k: v.flip(0) for k, v in edges.items()}
     assert (fast({"o": x}, other)["o"] - got["out"]).abs().max() > 1e-3  # edges matter
 
