@@ -149,8 +149,9 @@ class GraphEncoder(nn.Module):
         both_types = torch.cat([rel, rel + self.n_relations])
         if not dedupe or types.shape[0] == 0:
             x = self.type_embedding(types) + self.feature_proj(feats)
+            both = torch.stack([src, dst])  # the same edges for every layer
             for conv in self.convs:
-                x = conv.forward_single(x, torch.stack([src, dst]), both_types, NODE)
+                x = conv.forward_single(x, both, both_types, NODE)
             return x, None
         cls, rep = distinct_rows(torch.cat([types.unsqueeze(1).to(feats.dtype), feats], 1))
         x = self.type_embedding(types.index_select(0, rep)) + self.feature_proj(
