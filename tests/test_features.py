@@ -56,13 +56,18 @@ def _grads(module: torch.nn.Module) -> dict[str, torch.Tensor]:
     return {n: p.grad.clone() for n, p in module.named_parameters() if p.grad is not None}
 
 
+def _backward_weighted_sum(out: torch.Tensor) -> None:
+    """Backpropagate a fixed weighted sum of ``out``, so every entry gets its own weight."""
+    (out * torch.linspace(-1, 1, out.numel(), dtype=out.dtype).view_as(out)).sum().backward()
+
+
 def _outputs_and_grads(conv: torch.nn.Module, x: torch.Tensor, edges: dict
                        ) -> dict[str, torch.Tensor]:
     """Output and every gradient (parameters, input) of a weighted sum of the output."""
     x = x.detach().clone().requires_grad_()
     conv.zero_grad(set_to_none=True)
     out = conv({"o": x}, edges)["o"]
-    (out * torch.linspace(-1, 1, out.numel(), dtype=out.dtype).view_as(out)).sum().backward()
+    _backward_weighted_sum(out)
     return {"out": out.detach(), **_grads(conv), "x": x.grad}
 
 
@@ -331,7 +336,7 @@ def test_graph_encoder_dedupe_equals_plain_outputs_and_gradients(monkeypatch):
         enc.dedupe = dedupe
         enc.zero_grad(set_to_none=True)
         out = enc(*batch)
-        (out * torch.linspace(-1, 1, out.numel()).view_as(out)).sum().backward()
+        _backward_weighted_sum(out)
         results.append({"out": out.detach(), **_grads(enc)})
     plain, deduped = results
     assert plain.keys() == deduped.keys() and len(plain) > 10
@@ -347,7 +352,7 @@ def test_graph_encoder_dedupe_equals_plain_outputs_and_gradients(monkeypatch):
         monkeypatch.setattr(graph_encoder, "NO_GRAD_DEDUPE_MIN", 2)
         torch.testing.assert_close(enc(*batch), plain["out"], atol=1e-6, rtol=1e-5)
         assert len(calls) == 2  # one refinement per layer
-    # ... and the batch does repeat: fewer classes than nodes after both layers.
+    # ... and the batch does repeat: far fewer distinct input rows than nodes.
     mask = batch[2].bool()
     rows = torch.cat([batch[0][mask].unsqueeze(1), batch[1][mask]], 1)
     assert distinct_rows(rows)[1].numel() < 0.6 * int(mask.sum())
