@@ -5,11 +5,13 @@ from __future__ import annotations
 
 import optuna
 import pytest
+import sqlalchemy.exc
 
+import sb3_essgg.tuning.storage as storage_mod
 from sb3_essgg.tuning import EvalBlock, LengthObjective, RunScore, TrialScore, run_score
 from sb3_essgg.tuning.options import split_tuning_argv
 from sb3_essgg.tuning.report import TABLE_2, markdown_table, table_2_agent
-from sb3_essgg.tuning.storage import make_storage, redact
+from sb3_essgg.tuning.storage import make_storage, open_study_storage, redact
 from sb3_essgg.zoo.samplers import ENV_KWARGS, SAMPLERS, SearchSpace, convert_params
 
 F = LengthObjective()  # thesis: 25 steps, 5-step window, floor 0.9
@@ -129,6 +131,34 @@ def test_storage_settings_and_redaction(tmp_path):
         make_storage("postgresql+psycopg://u:secret@localhost/db")
     assert redact("postgresql+psycopg://u:secret@host:5432/db") == \
         "postgresql+psycopg://u:***@host:5432/db"
+
+
+def test_storage_opening_waits_out_a_schema_race(tmp_path, monkeypatch):
+    """A worker creating a fresh database's tables makes a second opener fail with ``table
+    alembic_version already exists`` (seen in CI); both openers retry until it is complete."""
+    url = f"sqlite:///{tmp_path}/s.db"
+    make_storage(url)
+    calls = []
+    real = storage_mod.RDBStorage
+
+    def racing(*args, **kwargs):
+        calls.append(args[0])
+        if len(calls) % 2:  # every first attempt loses the race
+            raise sqlalchemy.exc.OperationalError("CREATE TABLE alembic_version", {},
+                                                  Exception("already exists"))
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(storage_mod, "RDBStorage", racing)
+    monkeypatch.setattr(storage_mod.time, "sleep", lambda s: None)
+    assert isinstance(open_study_storage(url), real) and len(calls) == 2
+    assert isinstance(make_storage(url), real) and len(calls) == 4
+
+    def always(*args, **kwargs):
+        raise sqlalchemy.exc.OperationalError("SELECT", {}, Exception("disk I/O error"))
+
+    monkeypatch.setattr(storage_mod, "RDBStorage", always)
+    with pytest.raises(sqlalchemy.exc.OperationalError, match="disk I/O"):
+        open_study_storage(url)
 
 
 def test_table_2_and_markdown():

@@ -15,6 +15,8 @@ import optuna
 import pytest
 from optuna.trial import TrialState
 
+from sb3_essgg.tuning.storage import open_study_storage
+
 pytestmark = pytest.mark.slow
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -77,7 +79,9 @@ def test_killed_worker_trial_fails_by_heartbeat_and_is_retried(tmp_path):
         time.sleep(0.5)
         if (tmp_path / "study.db").exists():
             try:
-                study = optuna.load_study(study_name="shared", storage=storage(tmp_path))
+                # the worker may be creating the schema right now: open_study_storage waits it out
+                study = optuna.load_study(study_name="shared",
+                                          storage=open_study_storage(storage(tmp_path)))
                 running = study.get_trials(states=[TrialState.RUNNING])
             except KeyError:  # the study is not created yet
                 pass

@@ -12,6 +12,7 @@ import random
 import re
 import time
 import warnings
+from collections.abc import Callable
 from pathlib import Path
 
 import optuna
@@ -75,19 +76,28 @@ def make_storage(url: str, heartbeat_interval: int = 60, grace_period: int | Non
 
 
 def _rdb_storage(url: str, engine_kwargs: dict, heartbeat_interval: int, grace: int,
-                 max_retry: int, attempts: int = 5) -> RDBStorage:
+                 max_retry: int) -> RDBStorage:
+    def make() -> RDBStorage:
+        with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 5
+            warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+            retry = RetryHeartbeatStaleTrialCallback(max_retry=max_retry) if max_retry else None
+            return RDBStorage(url, engine_kwargs=engine_kwargs,
+                              heartbeat_interval=heartbeat_interval, grace_period=grace,
+                              heartbeat_stale_trial_callback=retry)
+    return _racing_schema(make)
+
+
+def _racing_schema(make: Callable[[], RDBStorage], attempts: int = 5) -> RDBStorage:
+    """``make()``, retried while another process is creating the database's schema.
+
+    Opening an RDB storage creates its tables when they are missing; two processes opening a
+    fresh database together race there and the loser gets ``table ... already exists``. It
+    finds the schema complete on the next attempt.
+    """
     for attempt in range(attempts):
         try:
-            with warnings.catch_warnings():  # heartbeats are "experimental" in Optuna 5
-                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
-                retry = (RetryHeartbeatStaleTrialCallback(max_retry=max_retry)
-                         if max_retry else None)
-                return RDBStorage(url, engine_kwargs=engine_kwargs,
-                                  heartbeat_interval=heartbeat_interval, grace_period=grace,
-                                  heartbeat_stale_trial_callback=retry)
+            return make()
         except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.OperationalError):
-            # Workers started together on a fresh database race to create its schema; the
-            # loser finds it created on the next attempt.
             if attempt == attempts - 1:
                 raise
             time.sleep(0.5 + random.random())
@@ -104,4 +114,5 @@ def open_study_storage(url: str) -> BaseStorage:
         path = url.removeprefix("sqlite:///")
         if not Path(path).is_file():
             raise FileNotFoundError(f"--storage {url!r}: no such sqlite file {path!r}")
-    return RDBStorage(url)
+    # a report may open the database while a worker is still creating it
+    return _racing_schema(lambda: RDBStorage(url))
