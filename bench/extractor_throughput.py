@@ -20,6 +20,9 @@ down for issue 15.
 ``--compile`` times ``torch.compile(model, dynamic=True)`` (inductor) instead of the eager model
 and adds ``compile_s``, the first batch-1 call's time (compilation); ``--no-dedupe`` turns the
 graph encoders' equal-node classes off (``GraphEncoder.dedupe``), the per-node computation.
+The extractor is built without its acting memo (``acting_memo=False``): the timings repeat one
+batch, which the memo would serve from memory; ``bench/train_throughput.py`` measures the memo
+on real rollouts (``--no-acting-memo`` to compare).
 
 ``--acting-graph B ...`` compares, per acting batch B (= envs), the two ways an on-policy update
 can get its features for the largest batch's steps, in ms per step: ``re_encode`` (acting
@@ -136,7 +139,10 @@ def main() -> None:
         keys = [k for k in space.spaces if (k != "rgb" or vision in ("finetune", "frozen"))
                 and (k != "rgb_features" or vision == "cached")]
         sub = spaces.Dict({k: space[k] for k in keys})
-        model = ESSGGExtractor(sub, vision=vision, graph_layers=args.graph_layers).train()
+        # No acting memo: the forward timing repeats one batch, which the memo would serve
+        # from memory (its effect on rollouts is measured by bench/train_throughput.py).
+        model = ESSGGExtractor(sub, vision=vision, graph_layers=args.graph_layers,
+                               acting_memo=False).train()
         model.lssg.dedupe = model.gssg.dedupe = not args.no_dedupe
         results[vision] = {"features_dim": model.features_dim}
         if args.compile:

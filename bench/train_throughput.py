@@ -2,7 +2,7 @@
 
     python bench/train_throughput.py [--vision cached|none|finetune] [--agents NAME ...]
         [--iterations 3] [--n-envs 1] [--threads 1] [--scenes train] [--repeats 3]
-        [--reinforce-episodes N] [--graph-layers 2] [--out FILE]
+        [--reinforce-episodes N] [--graph-layers 2] [--no-acting-memo] [--out FILE]
 
 Agents: ``a2c_lstm``, ``a2c_transformer``, ``reinforce_lstm``, ``reinforce_transformer`` (the
 thesis configs of :mod:`sb3_essgg.zoo.thesis`: encoder of thesis size, sequence core, MLP),
@@ -60,9 +60,10 @@ def _env(vision: str, n_envs: int, scenes: str, step_penalty: float, seed: int):
 
 
 def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
-          reinforce_episodes: int | None = None, graph_layers: int = 2) -> Any:
+          reinforce_episodes: int | None = None, graph_layers: int = 2,
+          acting_memo: bool = True) -> Any:
     """The model of ``agent`` with thesis sizes (HGT layers per graph encoder:
-    ``graph_layers``) on a fresh VecEnv."""
+    ``graph_layers``; the extractor's ``acting_memo``) on a fresh VecEnv."""
     from sb3_essgg.features import ESSGGExtractor
     from sb3_essgg.zoo import ZOO_ALGOS
     from sb3_essgg.zoo.thesis import thesis_hyperparams
@@ -71,7 +72,8 @@ def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
         env = _env(vision, n_envs, scenes, 0.014, seed)
         extractor = dict(features_extractor_class=ESSGGExtractor,
                          features_extractor_kwargs={"vision": vision,
-                                                    "graph_layers": graph_layers},
+                                                    "graph_layers": graph_layers,
+                                                    "acting_memo": acting_memo},
                          net_arch={"pi": [512, 512], "vf": [512, 512]})
         common = dict(learning_rate=1e-4, n_steps=40, gamma=0.99, gae_lambda=1.0, vf_coef=1.0,
                       ent_coef=0.03, max_grad_norm=0.5, seed=seed, device="cpu")
@@ -93,7 +95,8 @@ def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
     kwargs = {k: v for k, v in hp.items() if k not in skip}
     if reinforce_episodes and algo == "reinforce":
         kwargs["n_episodes"] = reinforce_episodes
-    kwargs["policy_kwargs"]["features_extractor_kwargs"]["graph_layers"] = graph_layers
+    kwargs["policy_kwargs"]["features_extractor_kwargs"].update(graph_layers=graph_layers,
+                                                                acting_memo=acting_memo)
     return ZOO_ALGOS[algo]("SequencePolicy", env, seed=seed, device="cpu", **kwargs)
 
 
@@ -219,7 +222,8 @@ def worker(args: argparse.Namespace) -> dict[str, Any]:
     load = os.getloadavg()[0]
     t0 = time.perf_counter()
     model = build(args.worker, args.vision, args.n_envs, args.scenes,
-                  reinforce_episodes=args.reinforce_episodes, graph_layers=args.graph_layers)
+                  reinforce_episodes=args.reinforce_episodes, graph_layers=args.graph_layers,
+                  acting_memo=not args.no_acting_memo)
     setup = time.perf_counter() - t0
     out = measure(model, args.iterations, repeats=args.repeats)
     out.update(setup_s=round(setup, 1),
@@ -241,6 +245,8 @@ def main() -> None:
                         help="override REINFORCE's n_episodes (thesis config: 10)")
     parser.add_argument("--graph-layers", type=int, default=2,
                         help="HGT layers per graph encoder (project default 2)")
+    parser.add_argument("--no-acting-memo", action="store_true",
+                        help="extractor without the acting memo (features/state_memo.py)")
     parser.add_argument("--out", type=Path, help="also write the JSON here")
     parser.add_argument("--worker", choices=AGENTS, help=argparse.SUPPRESS)
     args = parser.parse_args()
@@ -251,7 +257,7 @@ def main() -> None:
         "setting": {"vision": args.vision, "n_envs": args.n_envs, "threads": args.threads,
                     "iterations": args.iterations, "scenes": args.scenes,
                     "reinforce_episodes": args.reinforce_episodes or 10,
-                    "graph_layers": args.graph_layers,
+                    "graph_layers": args.graph_layers, "acting_memo": not args.no_acting_memo,
                     "cpus": os.cpu_count(), "machine": platform.processor() or platform.machine(),
                     "targets": {"ratio_to_limit": 0.85, "thesis_protocol_min_cached": 30}},
         "agents": {}}
@@ -260,6 +266,8 @@ def main() -> None:
                "--iterations", str(args.iterations), "--n-envs", str(args.n_envs),
                "--threads", str(args.threads), "--scenes", args.scenes,
                "--repeats", str(args.repeats), "--graph-layers", str(args.graph_layers)]
+        if args.no_acting_memo:
+            cmd.append("--no-acting-memo")
         if args.reinforce_episodes:
             cmd += ["--reinforce-episodes", str(args.reinforce_episodes)]
         proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)

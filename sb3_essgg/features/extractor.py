@@ -95,13 +95,17 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         re-initialise the extractor) skips the modules whose weights were loaded from a file
         (the whole extractor with ``pretrained_encoder``, the backbone with ImageNet weights;
         see :attr:`loaded_from`). False: ``apply`` reaches every module, as in torch.
+    :param acting_memo: while acting (no gradients, < 32 envs) both graph encoders reuse the
+        vectors of graphs met since the weights last changed, and the GSSG encoder also
+        computes only the node states not met (:mod:`~sb3_essgg.features.state_memo`; the
+        same features to float rounding). False: every acting call computes everything.
     """
 
     def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",
                  vision_weights: str | None = None, vision_dim: int = 512,
                  action_dim: int = 32, graph_hidden: int = 256, graph_heads: int = 4,
                  graph_layers: int = 2, pretrained_encoder: str | None = None,
-                 keep_loaded_weights: bool = True) -> None:
+                 keep_loaded_weights: bool = True, acting_memo: bool = True) -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
         needs = "rgb_features" if vision == "cached" else "rgb"
@@ -127,8 +131,11 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         if vision != "none":
             self.vision_proj = nn.Linear(512, vision_dim)
         self.action_embedding = nn.Linear(n_actions, action_dim, bias=False)
-        self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
-        self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers)
+        # the node-state memo pays on the GSSG only (its steps share most nodes)
+        self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
+                                 reuse_graphs=acting_memo)
+        self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
+                                 reuse_graphs=acting_memo, reuse_states=acting_memo)
         self.pretrained_encoder = pretrained_encoder
         if pretrained_encoder is not None:  # imitation warm start (thesis 6.4.2)
             load_pretrained_encoder(self, pretrained_encoder, dict(

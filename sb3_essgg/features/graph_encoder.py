@@ -8,12 +8,19 @@ and its reverse is another (``rev_<relation>``), so every node receives messages
 
 from __future__ import annotations
 
+import numpy as np
 import torch
 from torch import nn
 
 from sb3_essgg.features._pyg import AttentionalAggregation
 from sb3_essgg.features.hgt import FastHGTConv
 from sb3_essgg.features.node_classes import distinct_rows, refine
+from sb3_essgg.features.state_memo import (
+    NodeStateMemo,
+    graph_keys,
+    input_keys,
+    neighbourhood_keys,
+)
 from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES
 
 NODE = "object"
@@ -68,17 +75,29 @@ class GraphEncoder(nn.Module):
             ``NO_GRAD_DEDUPE_MIN`` without), run each HGT layer once per class of nodes whose
             outputs are provably equal (:mod:`~sb3_essgg.features.node_classes`; consecutive
             steps share most of the GSSG) and gather; the same result to float rounding.
+        reuse_states: in acting batches (no gradients, fewer than ``NO_GRAD_DEDUPE_MIN``
+            graphs) compute only node states not met since the weights last changed and
+            take the others from a :class:`~sb3_essgg.features.state_memo.NodeStateMemo`;
+            the same result to float rounding. Pays for the GSSG (consecutive steps share
+            most of it: 10 envs, 40 steps 27 → 16 ms a call); costs 5–10 % on the LSSG.
+        reuse_graphs: in acting batches, a graph met since the weights last changed (the
+            same padded bytes) takes its remembered vector without any computation: a random
+            walk repeats its LSSG (the pose) on 33 % of the steps of a 40-step rollout and its
+            GSSG on 14 %.
     """
 
     def __init__(self, hidden: int = 256, heads: int = 4, layers: int = 2,
                  n_types: int = len(OBJECT_TYPES), n_relations: int = len(RELATION_TYPES),
                  node_features: int = 4, graphs_per_pass: int = 200,
-                 dedupe: bool = True) -> None:
+                 dedupe: bool = True, reuse_states: bool = False,
+                 reuse_graphs: bool = False) -> None:
         super().__init__()
         if graphs_per_pass < 1:
             raise ValueError(f"graphs_per_pass={graphs_per_pass!r}: expected ≥ 1")
         self.graphs_per_pass = graphs_per_pass
         self.dedupe = bool(dedupe)
+        self.reuse_states, self.reuse_graphs = bool(reuse_states), bool(reuse_graphs)
+        self.memo = NodeStateMemo()
         self.hidden, self.n_relations = hidden, n_relations
         self.out_dim = 2 * hidden
         self.type_embedding = nn.Embedding(n_types, hidden)
@@ -101,10 +120,27 @@ class GraphEncoder(nn.Module):
         Padding content is ignored; an empty graph gives the zero vector."""
         args = (node_types, node_features, node_mask, edge_index, edge_types, edge_mask)
         b, step = node_types.shape[0], self.graphs_per_pass
+        if self.reuse_graphs and not torch.is_grad_enabled() and b < NO_GRAD_DEDUPE_MIN:
+            return self._remembered_graphs(args)
         if b <= step:
             return self._encode(*args)
         return torch.cat([self._encode(*(a[i:i + step] for a in args))
                           for i in range(0, b, step)])
+
+    def _remembered_graphs(self, args: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        """:meth:`forward` through the memo: graphs met since the weights last changed (the
+        same bytes) take their remembered vector, the others are encoded and remembered."""
+        memo = self.memo
+        memo.validate(self, len(self.convs))
+        keys = graph_keys([a.cpu().numpy() for a in args])
+        vectors = [memo.graphs.get(k) for k in keys]
+        miss = [i for i, v in enumerate(vectors) if v is None]
+        if miss:
+            pick = torch.tensor(miss, device=args[0].device)
+            fresh = self._encode(*(a.index_select(0, pick) for a in args))
+            for row, i in zip(fresh, miss, strict=True):
+                vectors[i] = memo.graphs[keys[i]] = row
+        return torch.stack(vectors)
 
     def _encode(self, node_types: torch.Tensor, node_features: torch.Tensor,
                 node_mask: torch.Tensor, edge_index: torch.Tensor, edge_types: torch.Tensor,
@@ -119,14 +155,19 @@ class GraphEncoder(nn.Module):
         rel = edge_types.reshape(-1)[edge_sel].long()
         # Classes pay off in training batches of consecutive steps and in large no-grad batches
         # of stored steps, not in acting batches (one graph per env, different graphs).
-        dedupe = self.dedupe and b > 1 and (torch.is_grad_enabled() or b >= NO_GRAD_DEDUPE_MIN)
-        x, cls = self._node_states(types, feats, edges, rel, dedupe=dedupe)
+        grad, big = torch.is_grad_enabled(), b >= NO_GRAD_DEDUPE_MIN
+        if self.reuse_states and not grad and not big and types.shape[0]:
+            x, cls, parts = self._remembered_states(types, feats, edges, rel)
+        else:
+            dedupe = self.dedupe and b > 1 and (grad or big)
+            x, cls = self._node_states(types, feats, edges, rel, dedupe=dedupe)
+            parts = self._edge_parts(x)
         if cls is not None:  # node states as rows + a row per node: gather only where needed
             edges = cls[edges]
             node_summary = self.node_pool(x.index_select(0, cls), node_batch, dim_size=b)
         else:
             node_summary = self.node_pool(x, node_batch, dim_size=b)
-        edge_vec = self._edge_vectors(x, edges, rel)
+        edge_vec = self._edge_vectors(*parts, edges, rel)
         edge_summary = self.edge_pool(edge_vec, edge_batch, dim_size=b)
         return torch.cat([node_summary, edge_summary], dim=-1)
 
@@ -169,18 +210,71 @@ class GraphEncoder(nn.Module):
             cls = new_cls
         return x, cls
 
-    def _edge_vectors(self, x: torch.Tensor, edges: torch.Tensor, rel: torch.Tensor
-                      ) -> torch.Tensor:
-        """``edge_proj([relation_embedding ‖ x_src ‖ x_dst])`` for every edge → (L, hidden).
+    def _remembered_states(self, types: torch.Tensor, feats: torch.Tensor, edges: torch.Tensor,
+                           rel: torch.Tensor
+                           ) -> tuple[torch.Tensor, torch.Tensor, tuple[torch.Tensor, ...]]:
+        """:meth:`_node_states` through the memo: only states not met since the weights last
+        changed are computed. Same arguments; returns (rows, row of each node) and the rows'
+        :meth:`_edge_parts`, also remembered."""
+        memo, device = self.memo, types.device
+        memo.validate(self, len(self.convs))
+        np_types = types.cpu().numpy()
+        src, dst = edges[0].cpu().numpy(), edges[1].cpu().numpy()
+        both_src, both_dst = np.concatenate([src, dst]), np.concatenate([dst, src])
+        both_types = np.concatenate([rel.cpu().numpy(), rel.cpu().numpy() + self.n_relations])
+
+        def embed(new: np.ndarray) -> torch.Tensor:
+            pick = torch.from_numpy(new).to(device)
+            return self.type_embedding(types[pick]) + self.feature_proj(feats[pick])
+
+        ids = memo.rows(0, input_keys(np_types, feats.cpu().numpy()), embed)
+        for layer, conv in enumerate(self.convs):
+            keys = neighbourhood_keys(ids, both_src, both_dst, both_types, 2 * self.n_relations)
+
+            def attend(new: np.ndarray, ids: np.ndarray = ids, layer: int = layer,
+                       conv: FastHGTConv = conv) -> torch.Tensor:
+                slot = np.full(ids.shape[0], -1, dtype=np.int64)
+                slot[new] = np.arange(new.shape[0])
+                into = slot[both_dst] >= 0  # only the edges into the new states' nodes
+                # Only the table rows these edges and outputs read, renumbered 0..R-1.
+                used, local = np.unique(np.concatenate([ids[both_src[into]], ids[new]]),
+                                        return_inverse=True)
+                n_in = int(into.sum())
+                pick = torch.from_numpy(used).to(device)
+                ei = torch.from_numpy(np.stack([local[:n_in], slot[both_dst[into]]]))
+                kqv = memo.derived(f"kqv{layer}", layer, conv.project).index_select(0, pick)
+                return conv.forward_single(
+                    memo.states[layer].data.index_select(0, pick), ei.to(device),
+                    torch.from_numpy(both_types[into]).to(device), NODE,
+                    out_rows=torch.from_numpy(local[n_in:]).to(device), kqv=kqv)
+
+            ids = memo.rows(layer + 1, keys, attend)
+        rows, cls = np.unique(ids, return_inverse=True)
+        pick, last = torch.from_numpy(rows).to(device), len(self.convs)
+        per_node = memo.derived("edge", last, lambda x: self._edge_parts(x)[0])
+        rel_part = memo.constant("relations", lambda: self._edge_parts(None)[1])
+        return (memo.states[last].data.index_select(0, pick),
+                torch.from_numpy(cls.reshape(-1)).to(device),
+                (per_node.index_select(0, pick), rel_part))
+
+    def _edge_parts(self, x: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
+        """The two parts of ``edge_proj``'s linear layer that :meth:`_edge_vectors` gathers:
+        per node row of x (R, hidden) → (R, 2·hidden) (source ‖ destination block), and per
+        relation type (n_relations, hidden) with the bias. ``x=None``: only the second."""
+        lin, h = self.edge_proj[0], self.hidden
+        w_rel, w_src, w_dst = lin.weight.split(h, dim=1)
+        per_node = None if x is None else x @ torch.cat([w_src, w_dst], 0).t()
+        return per_node, nn.functional.linear(self.relation_embedding.weight, w_rel, lin.bias)
+
+    def _edge_vectors(self, per_node: torch.Tensor, rel_part: torch.Tensor, edges: torch.Tensor,
+                      rel: torch.Tensor) -> torch.Tensor:
+        """``edge_proj([relation_embedding ‖ x_src ‖ x_dst])`` for every edge → (L, hidden),
+        from :meth:`_edge_parts` (rows indexed by ``edges`` (2, L)) and ``rel`` (L,).
 
         The linear layer is split by input block, so its node parts run once per node and its
         relation part once per relation type, then three rows are gathered per edge: the same
         result as projecting the (L, 3·hidden) concatenation, at a fraction of the cost."""
-        lin, h = self.edge_proj[0], self.hidden
-        w_rel, w_src, w_dst = lin.weight.split(h, dim=1)
-        per_node = (x @ torch.cat([w_src, w_dst], 0).t()).view(-1, 2, h)
-        src_part, dst_part = per_node.unbind(1)
-        rel_part = nn.functional.linear(self.relation_embedding.weight, w_rel, lin.bias)
+        src_part, dst_part = per_node.view(-1, 2, self.hidden).unbind(1)
         out = (rel_part.index_select(0, rel) + src_part.index_select(0, edges[0])
                + dst_part.index_select(0, edges[1]))
         return self.edge_proj[1:](out)

@@ -71,8 +71,8 @@ class FastHGTConv(HGTConv):
         return {t: self._skip(t, a_dict[t], x_dict[t]) for t in out_dict}
 
     def forward_single(self, x: Tensor, edge_index: Tensor, edge_type: Tensor,
-                       node_type: str | None = None, out_rows: Tensor | None = None
-                       ) -> Tensor:
+                       node_type: str | None = None, out_rows: Tensor | None = None,
+                       kqv: Tensor | None = None) -> Tensor:
         """The layer for one node type.
 
         Args:
@@ -84,16 +84,24 @@ class FastHGTConv(HGTConv):
                 and skip input). Default: one output per row of ``x`` (the plain layer).
                 With it, nodes known to have equal outputs are computed once (see
                 :mod:`sb3_essgg.features.node_classes`).
+            kqv: optional (R, 3·out_channels), :meth:`project` of ``x`` computed before (the
+                acting memo keeps it per row, :mod:`~sb3_essgg.features.state_memo`).
 
         Returns:
             (U, out_channels), U = R without ``out_rows``.
         """
         node_type = node_type or self.node_types[0]
-        kqv = self.kqv_lin.lins[node_type](x)  # HeteroDictLinear's one Linear, without dicts
+        if kqv is None:
+            kqv = self.project(x, node_type)
         n = x.size(0) if out_rows is None else out_rows.size(0)
         agg = self._attend(kqv, out_rows, edge_index[0], edge_index[1], edge_type, n)
         a = self.out_lin.lins[node_type](torch.nn.functional.gelu(agg))
         return self._skip(node_type, a, x if out_rows is None else x.index_select(0, out_rows))
+
+    def project(self, x: Tensor, node_type: str | None = None) -> Tensor:
+        """The key | query | value projection of rows x (R, C) → (R, 3·out_channels)."""
+        # HeteroDictLinear's one Linear of the node type, without dictionaries
+        return self.kqv_lin.lins[node_type or self.node_types[0]](x)
 
     def _skip(self, node_type: str, out: Tensor, x: Tensor) -> Tensor:
         if out.size(-1) == x.size(-1):

@@ -1,0 +1,194 @@
+"""Node states and graph vectors remembered across acting calls, until the weights change.
+
+While a rollout is collected no weight changes, so a graph node whose HGT-layer output was
+computed at an earlier step needs no new computation: consecutive steps share most of the
+global scene graph (a 40-step rollout of the training kitchens: 2,214 GSSG node-steps, 602 and
+685 distinct states after the first and second layer). :class:`NodeStateMemo` keeps, per layer,
+a table of the states met since the last weight change and the exact key of each, so acting
+computes only the new ones — the same rows a fresh computation gives, to float rounding.
+
+Keys are exact (bytes, not hashes), as in :mod:`.node_classes`: layer 0 keys a node by its type
+and input features; layer ``l + 1`` by its own layer-``l`` row and the sorted list of
+(edge type, source's layer-``l`` row) over its incoming edges — everything an HGT layer's
+output depends on.
+
+The memo forgets everything when any optimiser anywhere takes a step (a global
+``torch.optim`` post-step hook: fused Adam updates weights without bumping their version
+counters), when a parameter's storage, version (``load_state_dict``, in-place edits), dtype
+or device changes, on ``train()``/``eval()`` switches, and past :data:`MAX_ROWS` remembered rows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+from torch.nn.modules.module import register_module_parameter_registration_hook
+from torch.optim.optimizer import register_optimizer_step_post_hook
+
+#: A memo holding more whole-graph vectors than this starts afresh (≈ 40 MB at width 512).
+MAX_GRAPHS = 20_000
+#: Over all layers, a memo holding more states than this starts afresh: ≈ 200 MB with the
+#: derived rows at width 256 (a 10-env × 40-step rollout holds ≈ 18,000).
+MAX_ROWS = 50_000
+
+_generation = [0]  # bumped by every optimiser step and parameter (re)registration
+
+
+def _optimizer_stepped(optimizer: torch.optim.Optimizer, args: Any, kwargs: Any) -> None:
+    _generation[0] += 1
+
+
+def _parameter_registered(module: nn.Module, name: str, param: nn.Parameter) -> None:
+    _generation[0] += 1  # the memo's list of parameters may be stale
+
+
+register_optimizer_step_post_hook(_optimizer_stepped)
+register_module_parameter_registration_hook(_parameter_registered)
+
+
+def graph_keys(arrays: list[np.ndarray]) -> list[bytes]:
+    """One exact key per graph of a padded batch: ``arrays`` are the encoder's six inputs as
+    numpy arrays (B, ...); the key holds their trailing shapes and every graph's bytes
+    (padding included: other padding is only a miss)."""
+    head = repr([a.shape[1:] for a in arrays]).encode()
+    return [head + b"".join(a[i].tobytes() for a in arrays) for i in range(arrays[0].shape[0])]
+
+
+def _lookup(book: dict[bytes, int], keys: list[bytes]) -> tuple[np.ndarray, np.ndarray]:
+    """Rows of ``keys`` in ``book``; unseen keys get the next rows, in order of first sight.
+
+    Returns ``ids`` (N,) int64 and ``new`` (K,) int64, the index into ``keys`` of the first
+    occurrence of each unseen key (its row is ``len(book)`` before the call + position)."""
+    ids = np.empty(len(keys), dtype=np.int64)
+    new = []
+    for i, key in enumerate(keys):
+        row = book.get(key)
+        if row is None:
+            row = book[key] = len(book)
+            new.append(i)
+        ids[i] = row
+    return ids, np.asarray(new, dtype=np.int64)
+
+
+def input_keys(types: np.ndarray, feats: np.ndarray) -> list[bytes]:
+    """Layer-0 keys: types (V,) int, feats (V, F) float → V byte strings (equal ⇔ same type
+    and bit-identical features)."""
+    v = types.shape[0]
+    rows = np.concatenate([types.astype(np.int64).view(np.uint8).reshape(v, 8),
+                           np.ascontiguousarray(feats).view(np.uint8).reshape(v, -1)], 1)
+    return np.ascontiguousarray(rows).view(np.dtype((np.void, rows.shape[1]))).ravel().tolist()
+
+
+def neighbourhood_keys(ids: np.ndarray, src: np.ndarray, dst: np.ndarray,
+                       edge_type: np.ndarray, n_types: int) -> list[bytes]:
+    """Layer ``l + 1`` keys: each node's layer-``l`` row ``ids`` (V,) followed by its incoming
+    (edge type, source row) pairs, sorted. src/dst/edge_type (L,) int64 (messages src → dst).
+    The byte length fixes the in-degree, so equal keys mean equal multisets."""
+    key = ids[src] * n_types + edge_type
+    order = np.lexsort((key, dst))
+    sorted_keys = key[order].astype(np.int64).tobytes()
+    bounds = (np.searchsorted(dst[order], np.arange(ids.shape[0] + 1)) * 8).tolist()
+    own = ids.astype(np.int64).tobytes()
+    return [own[8 * i:8 * i + 8] + sorted_keys[bounds[i]:bounds[i + 1]]
+            for i in range(ids.shape[0])]
+
+
+class _Rows:
+    """A growing (rows, width) table: amortised O(1) appends (capacity doubles). Emptied by
+    ``n = 0``, it keeps its memory: writing fresh pages costs ≈ 0.6 ms per MB here (page
+    faults), more than computing the rows."""
+
+    def __init__(self) -> None:
+        self.buffer: Tensor | None = None
+        self.n = 0
+
+    @property
+    def data(self) -> Tensor:
+        return self.buffer[:self.n]
+
+    def append(self, rows: Tensor) -> None:
+        need = self.n + rows.shape[0]
+        if (self.buffer is None or need > self.buffer.shape[0]
+                or (self.buffer.dtype, self.buffer.device) != (rows.dtype, rows.device)
+                # an inference tensor cannot be written outside torch.inference_mode
+                or self.buffer.is_inference() != torch.is_inference_mode_enabled()):
+            bigger = rows.new_empty(max(2 * need, 64), rows.shape[1])
+            if self.buffer is not None:
+                bigger[:self.n] = self.data
+            self.buffer = bigger
+        self.buffer[self.n:need] = rows
+        self.n = need
+
+
+class NodeStateMemo:
+    """Per-layer tables of node states and their keys for one graph encoder, and the vectors
+    of whole graphs met before (``graphs``: a pose's LSSG is a fixed graph, and the GSSG often
+    does not change for a step).
+
+    ``states[l].data`` (rows, hidden) holds the layer-``l`` states met so far (layer 0: the
+    input embedding) and ``books[l]`` maps each key to its row; :meth:`derived` keeps
+    functions of those rows (an HGT layer's key/query/value projection, the edge projection's
+    node part), computed once per row, and :meth:`constant` functions of the weights only."""
+
+    def __init__(self) -> None:
+        self.clear()
+
+    def clear(self, n_layers: int = 0) -> None:
+        """Forget every state (the tables keep their memory for the next ones)."""
+        self.signature: tuple | None = None
+        self.params: list[nn.Parameter] = []
+        self.books: list[dict[bytes, int]] = [{} for _ in range(n_layers + 1)]
+        old = getattr(self, "states", [])
+        self.states = old if len(old) == n_layers + 1 else [_Rows() for _ in range(n_layers + 1)]
+        self.derived_rows: dict[str, _Rows] = getattr(self, "derived_rows", {})
+        for table in (*self.states, *self.derived_rows.values()):
+            table.n = 0
+        self.constants: dict[str, Tensor] = {}
+        self.graphs: dict[bytes, Tensor] = {}  # whole-graph vectors (2·hidden,) by graph key
+
+    def __getstate__(self) -> dict:  # copies and pickles start empty
+        return {}
+
+    def __setstate__(self, state: dict) -> None:
+        self.clear()
+
+    def validate(self, module: nn.Module, n_layers: int) -> None:
+        """Forget everything if ``module``'s weights may have changed since the last call."""
+        if self.signature is None or self.signature[0] != _generation[0]:
+            self.params = list(module.parameters())  # walking the module tree costs ~0.5 ms
+        # data_ptr changes with .to() and dtype casts, _version with in-place writes
+        signature = (_generation[0], module.training, torch.is_inference_mode_enabled(), *(
+            (p.data_ptr(), p._version) for p in self.params))
+        rows = sum(t.n for t in self.states)
+        if (signature != self.signature or rows > MAX_ROWS or len(self.graphs) > MAX_GRAPHS
+                or len(self.states) != n_layers + 1):
+            params = self.params
+            self.clear(n_layers)
+            self.signature, self.params = signature, params
+
+    def rows(self, layer: int, keys: list[bytes],
+             compute: Callable[[np.ndarray], Tensor]) -> np.ndarray:
+        """Rows of ``keys`` (N,) in layer ``layer``'s table, int64. ``compute(new)`` gives the
+        states (K, hidden) of the unseen keys, ``new`` (K,) their indices into ``keys``."""
+        ids, new = _lookup(self.books[layer], keys)
+        if new.size:
+            self.states[layer].append(compute(new))
+        return ids
+
+    def derived(self, name: str, layer: int, fn: Callable[[Tensor], Tensor]) -> Tensor:
+        """``fn(states[layer])`` (rows, ·) kept under ``name``; only rows added since the last
+        call are computed (``fn`` must act row by row)."""
+        table, out = self.states[layer], self.derived_rows.setdefault(name, _Rows())
+        if out.n < table.n:
+            out.append(fn(table.data[out.n:]))
+        return out.data
+
+    def constant(self, name: str, fn: Callable[[], Tensor]) -> Tensor:
+        """``fn()``, a function of the weights only, computed once per weight version."""
+        if name not in self.constants:
+            self.constants[name] = fn()
+        return self.constants[name]
