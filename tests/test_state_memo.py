@@ -136,6 +136,22 @@ def test_copies_start_empty_and_the_memo_restarts_past_its_limit(walks, monkeypa
     assert sum(t.n for t in small.memo.states) < sum(t.n for t in enc.memo.states)
 
 
+def test_a_failed_computation_leaves_no_dangling_rows(walks, monkeypatch):
+    enc = _encoder(True, graphs=False)
+    _acting(enc, walks[:3])
+    conv = enc.convs[1]
+
+    def broken(*args, **kwargs):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(conv, "forward_single", broken)
+    with pytest.raises(KeyboardInterrupt):
+        _acting(enc, walks[3:6])
+    monkeypatch.undo()
+    torch.testing.assert_close(_acting(enc, walks), _acting(_encoder(False), walks), atol=1e-5,
+                               rtol=1e-5)
+
+
 def test_keys_are_exact():
     types = np.array([3, 3, 3, 4])
     feats = np.array([[0.5, 1.0], [0.5, 1.0], [0.5, -0.0], [0.5, 1.0]], dtype=np.float32)

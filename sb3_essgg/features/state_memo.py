@@ -14,8 +14,13 @@ output depends on.
 
 The memo forgets everything when any optimiser anywhere takes a step (a global
 ``torch.optim`` post-step hook: fused Adam updates weights without bumping their version
-counters), when a parameter's storage, version (``load_state_dict``, in-place edits), dtype
-or device changes, on ``train()``/``eval()`` switches, and past :data:`MAX_ROWS` remembered rows.
+counters), when a parameter is registered anywhere, when a parameter's storage, version
+(``load_state_dict``, in-place edits), dtype or device changes, on ``train()``/``eval()`` and
+inference-mode switches, and past :data:`MAX_ROWS` states or :data:`MAX_GRAPHS` graphs.
+Writes through ``param.data`` bypass version counters and cannot be seen — SB3's
+``polyak_update`` of off-policy target networks writes that way (those algorithms do not take
+``ESSGG-v0``'s MultiDiscrete actions): after such writes call ``memo.clear()``, or build the
+extractor with ``acting_memo=False``.
 """
 
 from __future__ import annotations
@@ -176,7 +181,12 @@ class NodeStateMemo:
         states (K, hidden) of the unseen keys, ``new`` (K,) their indices into ``keys``."""
         ids, new = _lookup(self.books[layer], keys)
         if new.size:
-            self.states[layer].append(compute(new))
+            try:
+                rows = compute(new)
+            except BaseException:  # the book already names rows that were never written
+                self.clear(len(self.states) - 1)
+                raise
+            self.states[layer].append(rows)
         return ids
 
     def derived(self, name: str, layer: int, fn: Callable[[Tensor], Tensor]) -> Tensor:
