@@ -156,8 +156,8 @@ def test_edge_vectors_equal_projection_of_the_concatenation():
     x, rel = torch.randn(9, 16), torch.randint(0, enc.n_relations, (14,))
     edges = torch.randint(0, 9, (2, 14))
     want = enc.edge_proj(torch.cat([enc.relation_embedding(rel), x[edges[0]], x[edges[1]]], -1))
-    torch.testing.assert_close(enc._edge_vectors(*enc._edge_parts(x), edges, rel), want,
-                               atol=1e-6, rtol=1e-5)
+    got = enc._edge_vectors(enc._edge_node_part(x), enc._edge_relation_part(), edges, rel)
+    torch.testing.assert_close(got, want, atol=1e-6, rtol=1e-5)
 
 
 def test_batched_equals_per_sample_and_padding_is_ignored():

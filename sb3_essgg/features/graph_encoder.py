@@ -161,7 +161,7 @@ class GraphEncoder(nn.Module):
         else:
             dedupe = self.dedupe and b > 1 and (grad or big)
             x, cls = self._node_states(types, feats, edges, rel, dedupe=dedupe)
-            parts = self._edge_parts(x)
+            parts = (self._edge_node_part(x), self._edge_relation_part())
         if cls is not None:  # node states as rows + a row per node: gather only where needed
             edges = cls[edges]
             node_summary = self.node_pool(x.index_select(0, cls), node_batch, dim_size=b)
@@ -214,14 +214,15 @@ class GraphEncoder(nn.Module):
                            rel: torch.Tensor
                            ) -> tuple[torch.Tensor, torch.Tensor, tuple[torch.Tensor, ...]]:
         """:meth:`_node_states` through the memo: only states not met since the weights last
-        changed are computed. Same arguments; returns (rows, row of each node) and the rows'
-        :meth:`_edge_parts`, also remembered."""
+        changed are computed. Same arguments; returns (rows, row of each node) and the two
+        parts :meth:`_edge_vectors` gathers, also remembered."""
         memo, device = self.memo, types.device
         memo.validate(self, len(self.convs))
         np_types = types.cpu().numpy()
         src, dst = edges[0].cpu().numpy(), edges[1].cpu().numpy()
         both_src, both_dst = np.concatenate([src, dst]), np.concatenate([dst, src])
-        both_types = np.concatenate([rel.cpu().numpy(), rel.cpu().numpy() + self.n_relations])
+        np_rel = rel.cpu().numpy()
+        both_types = np.concatenate([np_rel, np_rel + self.n_relations])
 
         def embed(new: np.ndarray) -> torch.Tensor:
             pick = torch.from_numpy(new).to(device)
@@ -251,25 +252,30 @@ class GraphEncoder(nn.Module):
             ids = memo.rows(layer + 1, keys, attend)
         rows, cls = np.unique(ids, return_inverse=True)
         pick, last = torch.from_numpy(rows).to(device), len(self.convs)
-        per_node = memo.derived("edge", last, lambda x: self._edge_parts(x)[0])
-        rel_part = memo.constant("relations", lambda: self._edge_parts(None)[1])
+        per_node = memo.derived("edge", last, self._edge_node_part)
+        rel_part = memo.constant("relations", self._edge_relation_part)
         return (memo.states[last].data.index_select(0, pick),
                 torch.from_numpy(cls.reshape(-1)).to(device),
                 (per_node.index_select(0, pick), rel_part))
 
-    def _edge_parts(self, x: torch.Tensor | None) -> tuple[torch.Tensor, torch.Tensor]:
-        """The two parts of ``edge_proj``'s linear layer that :meth:`_edge_vectors` gathers:
-        per node row of x (R, hidden) → (R, 2·hidden) (source ‖ destination block), and per
-        relation type (n_relations, hidden) with the bias. ``x=None``: only the second."""
-        lin, h = self.edge_proj[0], self.hidden
-        w_rel, w_src, w_dst = lin.weight.split(h, dim=1)
-        per_node = None if x is None else x @ torch.cat([w_src, w_dst], 0).t()
-        return per_node, nn.functional.linear(self.relation_embedding.weight, w_rel, lin.bias)
+    def _edge_node_part(self, x: torch.Tensor) -> torch.Tensor:
+        """``edge_proj``'s linear layer on node rows x (R, hidden) as source and as destination
+        → (R, 2·hidden) (source ‖ destination block), for :meth:`_edge_vectors`."""
+        _, w_src, w_dst = self.edge_proj[0].weight.split(self.hidden, dim=1)
+        return x @ torch.cat([w_src, w_dst], 0).t()
+
+    def _edge_relation_part(self) -> torch.Tensor:
+        """``edge_proj``'s linear layer on every relation embedding, with its bias →
+        (n_relations, hidden), for :meth:`_edge_vectors`."""
+        lin = self.edge_proj[0]
+        w_rel = lin.weight[:, :self.hidden]
+        return nn.functional.linear(self.relation_embedding.weight, w_rel, lin.bias)
 
     def _edge_vectors(self, per_node: torch.Tensor, rel_part: torch.Tensor, edges: torch.Tensor,
                       rel: torch.Tensor) -> torch.Tensor:
         """``edge_proj([relation_embedding ‖ x_src ‖ x_dst])`` for every edge → (L, hidden),
-        from :meth:`_edge_parts` (rows indexed by ``edges`` (2, L)) and ``rel`` (L,).
+        from :meth:`_edge_node_part` (rows indexed by ``edges`` (2, L)) and
+        :meth:`_edge_relation_part` (indexed by ``rel`` (L,)).
 
         The linear layer is split by input block, so its node parts run once per node and its
         relation part once per relation type, then three rows are gathered per edge: the same
