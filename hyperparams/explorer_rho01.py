@@ -1,10 +1,8 @@
-"""Ablation preset of ``hyperparams/explorer.py``: as it, but RecallReward rho 0.01 per step (run A
-of results/explorer: shorter episodes, ≈ 13–14 steps).
+"""Registry entry ``explorer_rho01`` (what it is: ``sb3_essgg.zoo.registry.AGENTS``).
 
-``python train.py --algo ppo --env ESSGG-v0 --conf-file hyperparams/explorer_rho01.py -n 600000
--f logs --seed 0``
+``python train.py --algo ppo --env ESSGG-v0 --conf-file hyperparams/explorer_rho01.py``
 """
 
-from sb3_essgg.zoo.explorer import explorer_hyperparams
+from sb3_essgg.zoo.registry import registry_hyperparams
 
-hyperparams = explorer_hyperparams(rho=0.01, beta=0.1, reward="recall", augment=False)
+hyperparams = registry_hyperparams("explorer_rho01")

@@ -1,34 +1,8 @@
-"""rl-zoo hyperparameters for SB3 PPO on ESSGG-v0 (``python train.py --algo ppo --env ESSGG-v0``).
+"""Registry entry ``ppo`` (what it is: ``sb3_essgg.zoo.registry.AGENTS``).
 
-Same encoder, cached vision and env block as ``a2c.py`` (Table 8 lr, γ, clip; Table 2 ρ 0.014);
-PPO-specific values are SB3 defaults scaled to 40-step episodes.
+``python train.py --algo ppo --env ESSGG-v0 --conf-file hyperparams/ppo.py``
 """
 
-from sb3_essgg.zoo import (
-    CACHED_VISION,
-    METRICS_CALLBACK,
-    MONITOR_KWARGS,
-    TABLE_8,
-    env_kwargs,
-    policy_kwargs,
-)
+from sb3_essgg.zoo.registry import registry_hyperparams
 
-hyperparams = {
-    "ESSGG-v0": {
-        "policy": "MultiInputPolicy",
-        "n_timesteps": 100_000,
-        "n_envs": 4,
-        "n_steps": 160,
-        "batch_size": 64,
-        "n_epochs": 4,
-        "gae_lambda": 0.95,
-        "vf_coef": 1.0,
-        "ent_coef": 0.03,
-        **TABLE_8,
-        "policy_kwargs": policy_kwargs("cached"),
-        "env_kwargs": env_kwargs(step_penalty=0.014),
-        "env_wrapper": CACHED_VISION,
-        "callback": METRICS_CALLBACK,
-        "monitor_kwargs": MONITOR_KWARGS,
-    }
-}
+hyperparams = registry_hyperparams("ppo")

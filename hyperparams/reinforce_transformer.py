@@ -1,13 +1,8 @@
-"""rl-zoo hyperparameters of the thesis agent REINFORCE-Transformer (Table 2 ρ, Table 8 values).
+"""Registry entry ``reinforce_transformer`` (what it is: ``sb3_essgg.zoo.registry.AGENTS``).
 
-    python train.py --algo reinforce --env ESSGG-v0 --conf-file hyperparams/reinforce_transformer.py
-
-The LSTM variant is hyperparams/reinforce.py (train.py's default for --algo reinforce).
-Values and the choices the thesis leaves open: :mod:`sb3_essgg.zoo.thesis`. Vision is the
-frozen ResNet18 cached per pose (as in a2c.py); in a copy of this file pass
-``vision="finetune"`` (the thesis, slow on a CPU) or ``vision="none"`` (graphs only).
+``python train.py --algo reinforce --env ESSGG-v0 --conf-file hyperparams/reinforce_transformer.py``
 """
 
-from sb3_essgg.zoo import thesis_hyperparams
+from sb3_essgg.zoo.registry import registry_hyperparams
 
-hyperparams = {"ESSGG-v0": thesis_hyperparams("reinforce", "transformer")}
+hyperparams = registry_hyperparams("reinforce_transformer")

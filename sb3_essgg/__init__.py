@@ -11,7 +11,7 @@ __version__ = "0.1.0"
 
 ENV_ID = "ESSGG-v0"
 #: ``ESSGG-v0`` with frozen ResNet18 features cached per pose (``CachedVisionWrapper``): the
-#: observation layout of the shipped cached-vision configs (``hyperparams/a2c.py`` …).
+#: observation layout of the cached-vision variants (``agent_hyperparams(NAME, vision="cached")``).
 CACHED_VISION_ENV_ID = "ESSGG-CachedVision-v0"
 
 # The env enforces its own ``max_steps`` (truncation), so no TimeLimit wrapper is added.

@@ -14,15 +14,16 @@ import pandas as pd
 import pytest
 
 from sb3_essgg.experiments import ablation
-from sb3_essgg.experiments.agents import AGENTS, agent_hyperparams
 from sb3_essgg.experiments.runs import latest_checkpoint
+from sb3_essgg.zoo.registry import AGENTS, agent_hyperparams
 
 ROOT = Path(__file__).resolve().parents[1]
+THESIS_AGENTS = [n for n, s in AGENTS.items() if s.algo in ("recurrent_a2c", "reinforce")]
 
 
 def test_presets_load_and_plan_every_agent_seed_and_rule():
     for name in ("thesis", "fast", "smoke", "explorer", "explorer_rho002", "explorer_strict",
-                 "explorer_strict_rho003", "explorer_full"):
+                 "explorer_strict_rho003", "explorer_full", "quickstart"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
         rules = preset["visibility_update"]
@@ -30,7 +31,7 @@ def test_presets_load_and_plan_every_agent_seed_and_rule():
         assert len(baselines) == len(preset["seeds"]) * len(rules)
         assert len({r.run_id for r in runs}) == len(runs)
     thesis = ablation.load_preset("thesis")
-    assert sorted(thesis["agents"]) == sorted(a for a in AGENTS if "explorer" not in a)
+    assert sorted(thesis["agents"]) == sorted(THESIS_AGENTS)
     assert len(thesis["seeds"]) == 10
     assert thesis["timesteps"] == 266_000 and thesis["eval"]["episodes"] == 300
 
@@ -83,13 +84,13 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
                  "learning_curves.csv"):
         assert (report / name).is_file(), name
     curves = pd.read_csv(report / "learning_curves.csv")  # every checkpoint of every agent
-    assert set(curves["agent"]) == {a for a in AGENTS if "explorer" not in a}
+    assert set(curves["agent"]) == set(THESIS_AGENTS)
     for _, part in curves.groupby("agent"):
         assert sorted(set(part["env_steps"])) == [100, 200] and len(part) == 4  # × 2 splits
     text = (report / "report.md").read_text()
     assert "## Learning curves" in text and "## Checkpoint chosen on the train kitchens" in text
     results = pd.read_csv(report / "results.csv")
-    thesis_agents = [a for a in AGENTS if "explorer" not in a]
+    thesis_agents = THESIS_AGENTS
     for agent in thesis_agents:
         for who in (agent, f"random_eq@{agent}", f"frontier_eq@{agent}"):
             assert set(results.loc[results["who"] == who, "split"]) >= {"train", "test"}, who

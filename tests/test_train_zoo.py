@@ -33,20 +33,9 @@ hyperparams = {"ESSGG-v0": {
 '''
 
 
-def test_default_config_is_this_repos_hyperparams():
-    argv = cli.with_default_config(["--algo", "a2c", "--env", "ESSGG-v0"])
-    assert argv[-2:] == ["--conf-file", str(ROOT / "hyperparams" / "a2c.py")]
-    assert cli.with_default_config(["--algo", "a2c", "--conf-file", "x.py"])[-1] == "x.py"
-    # the zoo's own argparse accepts the "=" forms: so must the default-config logic
-    argv = cli.with_default_config(["--algo=a2c", "--env", "ESSGG-v0"])
-    assert argv[-1] == str(ROOT / "hyperparams" / "a2c.py")
-    assert cli.with_default_config(["--algo=a2c", "--conf-file=x.py"]) == [
-        "--algo=a2c", "--conf-file=x.py"]
-
-
-def test_conf_file_without_value_is_an_argparse_error():
+def test_conf_file_without_value_is_an_argparse_error(tmp_path):
     with pytest.raises(SystemExit):
-        cli.with_default_config(["--algo", "a2c", "--conf-file"])
+        cli.with_agent_config(["--algo", "a2c", "--conf-file"], tmp_path)
 
 
 def test_eval_env_gets_the_config_env_kwargs(tmp_path):
@@ -152,11 +141,10 @@ def test_repo_hyperparams_build_and_learn(conf):
     from sb3_essgg.features import ESSGGExtractor
     from sb3_essgg.zoo import CACHED_VISION
 
+    from sb3_essgg.zoo.registry import agent_spec
+
     hp = dict(runpy.run_path(str(conf))["hyperparams"]["ESSGG-v0"])
-    # Variants are named <algo>_<variant>.py (a2c_graph, reinforce_transformer, …); the
-    # explorer presets (explorer*.py) are PPO.
-    stem = "ppo" if conf.stem.startswith("explorer") else conf.stem
-    algo = ALGOS[max((a for a in ALGOS if stem == a or stem.startswith(f"{a}_")), key=len)]
+    algo = ALGOS[agent_spec(conf.stem).algo]
     assert hp["monitor_kwargs"]["info_keywords"][0] == "node_recall"  # zoo Monitor CSVs
     wrapper = hp.pop("env_wrapper", None)  # the cached-vision one is tested on its own below
     wrap = get_wrapper_class({"env_wrapper": wrapper}) if wrapper not in (None,
@@ -190,8 +178,8 @@ def test_repo_hyperparams_build_and_learn(conf):
 
 
 CACHED_CONF = '''
-import copy, runpy
-hp = copy.deepcopy(runpy.run_path(%(shipped)r)["hyperparams"])
+from sb3_essgg.zoo.registry import agent_hyperparams
+hp = {"ESSGG-v0": agent_hyperparams("a2c", vision="cached")}
 block = hp["ESSGG-v0"]
 block.update(n_envs=1, n_steps=8)
 block["env_kwargs"].update(scenes=["FloorPlan4"], image_size=32)
@@ -203,10 +191,10 @@ hyperparams = hp
 
 @pytest.mark.slow
 def test_shipped_cached_vision_config_trains_through_train_py(tmp_path, monkeypatch):
-    """hyperparams/a2c.py as shipped (frozen ResNet18 features cached per pose through
-    CachedVisionWrapper), shrunk to one kitchen and 32×32 renders."""
+    """The registry's a2c with vision "cached" (frozen ResNet18 features cached per pose
+    through CachedVisionWrapper), shrunk to one kitchen and 32×32 renders."""
     conf = tmp_path / "cached_a2c.py"
-    conf.write_text(CACHED_CONF % {"shipped": str(ROOT / "hyperparams" / "a2c.py")})
+    conf.write_text(CACHED_CONF)
     cache = tmp_path / "cache"
     env = {**os.environ, "ESSGG_CACHE_DIR": str(cache), "OMP_NUM_THREADS": "1"}
     cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "a2c", "--env", "ESSGG-v0",

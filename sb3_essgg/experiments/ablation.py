@@ -37,9 +37,9 @@ import yaml
 from tqdm import tqdm
 
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
-from sb3_essgg.experiments.agents import agent_spec
 from sb3_essgg.experiments.runs import BaselineSpec, EvalConfig, RunSpec
 from sb3_essgg.io import atomic_write_json
+from sb3_essgg.zoo.registry import agent_spec
 
 PRESET_KEYS = {"description", "agents", "seeds", "timesteps", "visibility_update", "vision",
                "save_freq", "overrides", "eval"}

@@ -3,7 +3,7 @@ equal-length baselines on the same episodes; and the shared no-learning baseline
 
 A run's folder (``OUT/runs/<run_id>/``)::
 
-    conf.py            the zoo config (calls sb3_essgg.experiments.agents.agent_hyperparams)
+    conf.py            the zoo config (calls sb3_essgg.zoo.registry.agent_hyperparams)
     logs/<algo>/ESSGG-v0_<k>/   one zoo experiment per training segment (checkpoints, the
                        Monitor CSV with per-episode node_recall / steps / …, config.yml)
     progress.json      the segments and the steps each started from (resume bookkeeping)
@@ -36,12 +36,12 @@ import numpy as np
 import pandas as pd
 
 from sb3_essgg import ENV_ID
-from sb3_essgg.experiments.agents import agent_spec
 from sb3_essgg.experiments.curve import CURVE_COLUMNS
 from sb3_essgg.experiments.episodes import play, read_table, write_table
 from sb3_essgg.io import atomic_write_json, atomic_write_text
 from sb3_essgg.metrics import mean_and_ci
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS
+from sb3_essgg.zoo.registry import agent_spec
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ class RunSpec:
         return f"{self.agent}-{self.visibility_update}{tag}-s{self.seed}"
 
     def block_overrides(self) -> dict[str, Any]:
-        """The overrides given to :func:`~sb3_essgg.experiments.agents.agent_hyperparams`."""
+        """The overrides given to :func:`~sb3_essgg.zoo.registry.agent_hyperparams`."""
         over: dict[str, Any] = json.loads(json.dumps(self.overrides))  # deep copy
         env = over.setdefault("env_kwargs", {})
         env["visibility_update"] = self.visibility_update
@@ -139,7 +139,7 @@ def _read_progress(run_dir: Path) -> dict[str, Any]:
 
 def _conf_text(spec: RunSpec) -> str:
     return (f'"""zoo config of run {spec.run_id} (written by sb3_essgg.experiments)."""\n\n'
-            "from sb3_essgg.experiments.agents import agent_hyperparams\n\n"
+            "from sb3_essgg.zoo.registry import agent_hyperparams\n\n"
             f"hyperparams = {{{ENV_ID!r}: agent_hyperparams(\n"
             f"    {spec.agent!r}, vision={spec.vision!r},\n"
             f"    overrides={spec.block_overrides()!r})}}\n")

@@ -1,9 +1,10 @@
 """All rl-zoo glue: the shared hyperparams blocks (:mod:`~sb3_essgg.zoo.blocks`), the four
-thesis agents (:mod:`~sb3_essgg.zoo.thesis`), Optuna samplers (:mod:`~sb3_essgg.zoo.samplers`),
-registration (:mod:`~sb3_essgg.zoo.registration`) and the ``train.py`` / ``enjoy.py`` command
-lines (:mod:`~sb3_essgg.zoo.cli`).
-
-The ``hyperparams/*.py`` files import their building blocks from here.
+thesis agents (:mod:`~sb3_essgg.zoo.thesis`), SB3's algorithms on the graphs
+(:mod:`~sb3_essgg.zoo.sb3_algos`), the explorers (:mod:`~sb3_essgg.zoo.explorer`), the registry
+naming them all (:mod:`~sb3_essgg.zoo.registry`; ``hyperparams/*.py`` look entries up there),
+Optuna samplers (:mod:`~sb3_essgg.zoo.samplers`), registration
+(:mod:`~sb3_essgg.zoo.registration`) and the ``train.py`` / ``enjoy.py`` command lines
+(:mod:`~sb3_essgg.zoo.cli`).
 """
 
 from sb3_essgg.zoo.blocks import (

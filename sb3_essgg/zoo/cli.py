@@ -1,17 +1,22 @@
 """The ``train.py`` / ``enjoy.py`` command lines: rl-zoo3's own, with this project's additions.
 
-``train.py`` keeps every zoo flag and adds two conveniences, both applied before
-``rl_zoo3.train.train`` parses ``sys.argv``:
+``train.py`` (``essgg-train``) keeps every zoo flag and adds, before ``rl_zoo3.train.train``
+parses ``sys.argv``:
 
-* without ``--conf-file``, the config is ``hyperparams/<algo>.py`` of this repository (when it
-  exists), so ``python train.py --algo a2c --env ESSGG-v0`` trains the shipped A2C;
+* ``--agent NAME``: train the registry entry ``NAME`` (:mod:`sb3_essgg.zoo.registry`), i.e.
+  ``--algo`` its algorithm and ``--conf-file`` a config that looks it up, so it works from any
+  folder (the configuration ships inside the package);
+* without ``--agent`` or ``--conf-file``, the registry's default entry for ``--algo``
+  (:data:`~sb3_essgg.zoo.registry.DEFAULT_AGENT`), so ``python train.py --algo a2c --env
+  ESSGG-v0`` trains the shipped A2C;
 * the config's ``env_kwargs`` are also given to the zoo's evaluation env (``--eval-freq``,
   ``-optimize``): rl-zoo3 2.9 copies them only when they come from ``--env-kwargs``, and a
   default evaluation env has observations the model cannot read;
 * ``-optimize`` runs the thesis's length-calibrated tuning (:mod:`sb3_essgg.tuning`): its flags
   (``--seeds-per-trial``, ``--step-penalty-range``, …) are taken out of ``argv`` here and the
   zoo's ExperimentManager is replaced by :class:`~sb3_essgg.tuning.manager.TuningExperimentManager`
-  (the same outside ``-optimize``, except that ``--trial-id`` also restores the trial's ρ).
+  (the same outside ``-optimize``, except that ``--trial-id`` also restores the trial's ρ);
+  ``--help`` lists them after the zoo's flags.
 
 Flags are read with :mod:`argparse` like the zoo reads them, so ``--algo=a2c`` and
 ``--conf-file=FILE`` work, and a flag without its value is an argparse error.
@@ -23,13 +28,12 @@ import argparse
 import functools
 import runpy
 import sys
+import tempfile
 from pathlib import Path
 from typing import Any
 
 from sb3_essgg import ENV_ID
-
-#: ``hyperparams/`` of the repository checkout (beside ``train.py``).
-HYPERPARAMS = Path(__file__).resolve().parents[2] / "hyperparams"
+from sb3_essgg.zoo.registry import DEFAULT_AGENT, agent_spec, config_file_text
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -64,13 +68,40 @@ def load_config(path: str | Path) -> dict[str, Any]:
     return ns["hyperparams"]
 
 
-def with_default_config(argv: list[str]) -> list[str]:
-    """Add ``--conf-file hyperparams/<algo>.py`` when the user gave none and it exists."""
-    args = parse_known(argv)
-    if args.conf_file is not None:
-        return argv
-    conf = HYPERPARAMS / f"{args.algo}.py"
-    return [*argv, "--conf-file", str(conf)] if conf.is_file() else argv
+def _agent_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="train.py", add_help=False, allow_abbrev=False)
+    p.add_argument("--agent", default=None, metavar="NAME",
+                   help="train the registry entry NAME (sb3_essgg.zoo.registry), from any "
+                        "folder; sets --algo and the config")
+    return p
+
+
+def with_agent_config(argv: list[str], folder: str | Path) -> list[str]:
+    """Replace ``--agent NAME`` (or, with neither it nor ``--conf-file``, the registry's
+    default entry for ``--algo``) by ``--algo ALGO --conf-file FOLDER/NAME.py``, a config
+    file that looks the entry up (``--env ESSGG-v0`` added when absent: the zoo's default is
+    CartPole); ``argv`` unchanged when it has a ``--conf-file``.
+
+    :raises ValueError: ``--agent`` beside ``--conf-file``, or beside a different ``--algo``.
+    """
+    agent_args, argv = _agent_parser().parse_known_args(argv)
+    name, args = agent_args.agent, parse_known(argv)
+    given_algo = any(a == "--algo" or a.startswith("--algo=") for a in argv)
+    given_env = any(a == "--env" or a.startswith("--env=") for a in argv)
+    if name is None:
+        if args.conf_file is not None or args.algo not in DEFAULT_AGENT:
+            return argv
+        name = DEFAULT_AGENT[args.algo]
+    elif args.conf_file is not None:
+        raise ValueError(f"--agent {name!r} and --conf-file {args.conf_file!r}: give one")
+    spec = agent_spec(name)
+    if given_algo and args.algo != spec.algo:
+        raise ValueError(f"--agent {name!r} is trained with --algo {spec.algo}, "
+                         f"not --algo {args.algo}")
+    conf = Path(folder) / f"{name}.py"
+    conf.write_text(config_file_text(name))
+    return [*([] if given_algo else ["--algo", spec.algo]),
+            *([] if given_env else ["--env", ENV_ID]), *argv, "--conf-file", str(conf)]
 
 
 def config_env_kwargs(argv: list[str]) -> dict[str, Any]:
@@ -102,15 +133,38 @@ def train_main(argv: list[str] | None = None) -> None:
 
     argv = sys.argv[1:] if argv is None else argv
     register_zoo()  # recurrent_a2c, reinforce: before the zoo builds its --algo choices
-    # The tuning flags (--seeds-per-trial, …) are ours: removed before the zoo parses argv.
-    zoo_argv, tuning = split_tuning_argv(with_eval_env_kwargs(with_default_config(argv)))
-    sys.argv = [sys.argv[0], *zoo_argv]
-    zoo_manager = zoo_train.ExperimentManager
-    zoo_train.ExperimentManager = functools.partial(TuningExperimentManager, tuning=tuning)
+    if "-h" in argv or "--help" in argv:
+        _print_help(zoo_train.train)
+    with tempfile.TemporaryDirectory(prefix="essgg-agent-") as folder:
+        try:
+            argv = with_agent_config(argv, folder)
+        except ValueError as err:
+            raise SystemExit(f"train.py: {err}") from None
+        # The tuning flags (--seeds-per-trial, …) are ours: removed before the zoo parses argv.
+        zoo_argv, tuning = split_tuning_argv(with_eval_env_kwargs(argv))
+        sys.argv = [sys.argv[0], *zoo_argv]
+        zoo_manager = zoo_train.ExperimentManager
+        zoo_train.ExperimentManager = functools.partial(TuningExperimentManager, tuning=tuning)
+        try:
+            zoo_train.train()
+        finally:
+            zoo_train.ExperimentManager = zoo_manager
+
+
+def _print_help(zoo_train: Any) -> None:
+    """The zoo's ``--help``, then the flags this module and the tuning add; exits."""
+    from sb3_essgg.tuning.options import _parser as tuning_parser
+
+    sys.argv = [sys.argv[0], "--help"]
     try:
-        zoo_train.train()
-    finally:
-        zoo_train.ExperimentManager = zoo_manager
+        zoo_train()
+    except SystemExit:
+        pass
+    print("\nsb3_essgg additions:")
+    print(_agent_parser().format_help().split("\n", 1)[1].strip("\n"))
+    print("\ntuning flags (with -optimize; sb3_essgg.tuning.options):")
+    print(tuning_parser().format_help().split("\n\n", 1)[1].rstrip())
+    raise SystemExit(0)
 
 
 def enjoy_main(argv: list[str] | None = None) -> None:

@@ -1,6 +1,7 @@
-"""The rl-zoo hyperparameters of the ``explorer`` presets (``hyperparams/explorer*.py``).
+"""The rl-zoo hyperparameters of the explorers (the ``explorer_*`` entries of
+:mod:`sb3_essgg.zoo.registry`).
 
-One function builds every variant so the ablation presets differ only in the named switches:
+One function builds every variant so the registry entries differ only in the named switches:
 SB3 PPO, :class:`~sb3_essgg.envs.explorer_obs.ExplorerObservation` (egocentric memory map, no
 padded graphs), :class:`~sb3_essgg.features.map_encoder.MapEncoder`, and either the recall
 reward (:class:`~sb3_essgg.envs.explorer_reward.RecallReward`) or the env's thesis reward.
@@ -22,7 +23,8 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
                          augment: bool = False, radius: int = 16, view_depth: int = 6,
                          n_timesteps: int = 600_000, max_steps: int = 40,
                          visibility_update: str = "every_step",
-                         step_penalty: float = 0.014) -> dict[str, Any]:
+                         step_penalty: float = 0.014, n_envs: int = 8,
+                         n_steps: int = 256) -> dict[str, Any]:
     """``{"ESSGG-v0": {...}}`` for the zoo.
 
     Args:
@@ -32,6 +34,9 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
             :func:`sb3_essgg.scenes.augment.augmented_scene_paths`); evaluation still uses the
             original kitchens (``--scenes`` replaces ``scenes``).
         radius / view_depth: map half-size and view-cone depth in cells.
+        n_timesteps: the zoo's default training length (``-n`` replaces it).
+        max_steps / visibility_update: the env setting (step cap, visibility rule).
+        n_envs / n_steps: PPO's rollout, ``n_envs × n_steps`` env steps per update.
     """
     if reward not in REWARDS:
         raise ValueError(f"reward={reward!r}: expected one of {REWARDS}")
@@ -46,8 +51,8 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
     return {"ESSGG-v0": {
         "policy": "MultiInputPolicy",
         "n_timesteps": n_timesteps,
-        "n_envs": 8,
-        "n_steps": 256,
+        "n_envs": n_envs,
+        "n_steps": n_steps,
         "batch_size": 256,
         "n_epochs": 4,
         "learning_rate": 3e-4,

@@ -8,7 +8,7 @@
 # rho 0.005 and 0.924 for 0.01) and deterministic actions (single-seed runs A, B, D at 400-600k:
 # deterministic >= stochastic on train in all three, results/explorer/README.md).
 description: explorer (PPO + map, rho 0.003), 3 seeds x 400k steps, deterministic, 100 eval episodes
-agents: [explorer_rho003]
+agents: [explorer_thesis]
 seeds: [0, 1, 2]
 timesteps: 400000
 visibility_update: [every_step]

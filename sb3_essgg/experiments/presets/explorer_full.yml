@@ -4,14 +4,13 @@
 # 3 seeds x 200k env steps, every_step, the stochastic policy (the thesis protocol; chosen
 # beforehand, not selected: a deterministic policy caught in a loop would run to the 200 cap).
 description: explorer, 200-step cap, rho 0.001, 3 seeds x 200k steps, 100 eval episodes
-agents: [explorer_rho001]
+agents: [explorer_full]
 seeds: [0, 1, 2]
 timesteps: 200000
 visibility_update: [every_step]
 vision: none
 save_freq: 50000
-overrides:
-  env_kwargs: {max_steps: 200}
+overrides: {}  # the registry entry explorer_full has the 200-step cap
 eval:
   episodes: 100
   max_steps: 200

@@ -4,7 +4,7 @@
 # still rising on train: 0.962 / 0.955 / 0.958 at 300k vs 0.925 / 0.950 / 0.914 at 100k).
 # Which of the two is "the" strict agent is decided on the train kitchens only.
 description: explorer under once_per_position, rho 0.003, 3 seeds x 400k steps, 100 eval episodes
-agents: [explorer_rho003]
+agents: [explorer_strict]
 seeds: [0, 1, 2]
 timesteps: 400000
 visibility_update: [once_per_position]

@@ -8,6 +8,9 @@ agents: [a2c_lstm, a2c_transformer, reinforce_lstm, reinforce_transformer]
 seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
 timesteps: 266000
 visibility_update: [every_step]
+# vision cached: the first run renders every pose of the 13 kitchens and encodes it with
+# ResNet18 (~15 min on 2 cores), with random weights unless torchvision's ImageNet file is in
+# the torch hub cache (a warning says so); vision none skips the image stream.
 vision: cached
 save_freq: 20000
 overrides: {}

@@ -1,0 +1,147 @@
+"""The registry of named agents is the one source: hyperparams files, presets, essgg-train."""
+
+from __future__ import annotations
+
+import os
+import runpy
+import subprocess
+import sys
+from importlib import resources
+from pathlib import Path
+
+import pytest
+
+from sb3_essgg import ENV_ID
+from sb3_essgg.experiments import ablation
+from sb3_essgg.zoo import cli
+from sb3_essgg.zoo.registry import (
+    AGENTS,
+    RENAMED,
+    agent_hyperparams,
+    agent_spec,
+    config_file_text,
+    registry_hyperparams,
+)
+
+ROOT = Path(__file__).resolve().parents[1]
+HYPERPARAMS = ROOT / "hyperparams"
+PRESETS = sorted(p.name[:-4] for p in (resources.files("sb3_essgg.experiments") / "presets")
+                 .iterdir() if p.name.endswith(".yml"))
+
+
+def test_every_hyperparams_file_is_its_registry_entry_and_every_entry_has_one():
+    files = {p.stem for p in HYPERPARAMS.glob("*.py")}
+    assert files == set(AGENTS), (sorted(files - set(AGENTS)), sorted(set(AGENTS) - files))
+    for name in sorted(files):
+        path = HYPERPARAMS / f"{name}.py"
+        assert path.read_text() == config_file_text(name), f"{path} is not the one-line lookup"
+        assert runpy.run_path(str(path))["hyperparams"] == registry_hyperparams(name), name
+
+
+def test_no_shipped_config_builds_the_vision_cache_unasked():
+    for name in AGENTS:
+        block = registry_hyperparams(name)[ENV_ID]
+        extractor = block["policy_kwargs"].get("features_extractor_kwargs", {})
+        assert extractor.get("vision", "none") == "none", name
+        assert "CachedVisionWrapper" not in str(block.get("env_wrapper")), name
+    cached = agent_hyperparams("a2c", vision="cached")
+    assert cached["env_wrapper"].endswith("CachedVisionWrapper")
+
+
+def test_every_shipped_preset_names_registry_entries_only():
+    assert "quickstart" in PRESETS and len(PRESETS) >= 9
+    for name in PRESETS:
+        for agent in ablation.load_preset(name)["agents"]:
+            assert agent in AGENTS, f"preset {name!r}: agent {agent!r} is not a registry entry"
+
+
+@pytest.mark.parametrize("preset", [p for p in PRESETS
+                                    if all(a.startswith("explorer")
+                                           for a in ablation.load_preset(p)["agents"])])
+def test_each_explorer_benchmark_trains_its_registry_entry_as_shipped(preset):
+    """What the runner trains for an explorer preset is ``hyperparams/<agent>.py`` exactly
+    (timesteps, visibility rule, step cap included), and its evaluation uses the entry's
+    action mode: so ``train.py --conf-file hyperparams/<agent>.py`` reproduces the benchmark."""
+    p = ablation.load_preset(preset)
+    runs, _ = ablation.plan(p)
+    for run in runs:
+        spec = agent_spec(run.agent)
+        shipped = registry_hyperparams(run.agent)[ENV_ID]
+        assert agent_hyperparams(run.agent, run.vision, run.block_overrides()) == shipped
+        assert run.timesteps == shipped["n_timesteps"], preset
+        assert run.eval.max_steps == shipped["env_kwargs"]["max_steps"], preset
+        assert run.eval.deterministic == spec.deterministic, preset
+
+
+def test_the_selected_agents_are_the_benchmarks_choices():
+    thesis, strict, full = (registry_hyperparams(n)[ENV_ID] for n in
+                            ("explorer_thesis", "explorer_strict", "explorer_full"))
+    rho = [b["env_wrapper"][1]["sb3_essgg.envs.explorer_reward.RecallReward"]["rho"]
+           for b in (thesis, strict, full)]
+    assert rho == [0.003, 0.003, 0.001]
+    assert [b["env_kwargs"]["visibility_update"] for b in (thesis, strict, full)] == [
+        "every_step", "once_per_position", "every_step"]
+    assert [b["env_kwargs"]["max_steps"] for b in (thesis, strict, full)] == [40, 40, 200]
+    assert ablation.load_preset("explorer")["agents"] == ["explorer_thesis"]
+    assert ablation.load_preset("explorer_strict_rho003")["agents"] == ["explorer_strict"]
+
+
+def test_renamed_names_say_what_they_are_now():
+    assert not set(RENAMED) & set(AGENTS)
+    with pytest.raises(ValueError, match="'explorer_rho003' was renamed: use explorer_thesis"):
+        agent_spec("explorer_rho003")
+    with pytest.raises(ValueError, match="'explorer' was renamed.*explorer_rho005"):
+        agent_hyperparams("explorer")
+    with pytest.raises(ValueError, match="unknown agent 'ppo_gru': expected one of"):
+        agent_spec("ppo_gru")
+
+
+def test_agent_flag_becomes_algo_and_a_lookup_config(tmp_path):
+    argv = cli.with_agent_config(["--agent", "explorer_thesis", "-n", "10"], tmp_path)
+    assert argv[:4] == ["--algo", "ppo", "--env", ENV_ID] and argv[-2] == "--conf-file"
+    assert runpy.run_path(argv[-1])["hyperparams"] == registry_hyperparams("explorer_thesis")
+    argv = cli.with_agent_config(["--agent=a2c_lstm", "--algo=recurrent_a2c"], tmp_path)
+    assert argv[:3] == ["--env", ENV_ID, "--algo=recurrent_a2c"]
+    # without --agent / --conf-file: the default entry of --algo
+    argv = cli.with_agent_config(["--algo", "reinforce", "--env", "ESSGG-v0"], tmp_path)
+    assert Path(argv[-1]).name == "reinforce_lstm.py"
+    assert cli.with_agent_config(["--algo", "a2c", "--conf-file", "x.py"], tmp_path)[-1] == "x.py"
+    assert cli.with_agent_config(["--algo=a2c", "--conf-file=x.py"], tmp_path) == [
+        "--algo=a2c", "--conf-file=x.py"]
+    with pytest.raises(ValueError, match="trained with --algo ppo, not --algo a2c"):
+        cli.with_agent_config(["--agent", "explorer_thesis", "--algo", "a2c"], tmp_path)
+    with pytest.raises(ValueError, match="give one"):
+        cli.with_agent_config(["--agent", "a2c", "--conf-file", "x.py"], tmp_path)
+    with pytest.raises(ValueError, match="renamed: use a2c_lstm"):
+        cli.with_agent_config(["--agent", "recurrent_a2c"], tmp_path)
+
+
+def _train(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
+    """``essgg-train ARGS`` (the console script's function) in ``cwd``."""
+    code = "from sb3_essgg.scripts import train; train()"
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    return subprocess.run([sys.executable, "-c", code, *args], cwd=cwd, capture_output=True,
+                          text=True, timeout=300, env=env)
+
+
+def test_help_lists_the_agent_and_tuning_flags(capsys, monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["train.py"])
+    with pytest.raises(SystemExit) as done:
+        cli.train_main(["--help"])
+    assert done.value.code == 0
+    out = capsys.readouterr().out
+    for flag in ("--conf-file", "--agent NAME", "--seeds-per-trial", "--length-window",
+                 "--step-penalty-range"):
+        assert flag in out, flag
+
+
+@pytest.mark.slow
+def test_essgg_train_agent_from_another_folder(tmp_path):
+    proc = _train(["--agent", "explorer_quick", "-n", "32", "-f", "logs", "--seed", "0",
+                   "--eval-freq", "-1", "-params", "n_envs:1", "n_steps:32", "batch_size:32",
+                   "n_epochs:1"], tmp_path)
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-3000:]
+    run = tmp_path / "logs" / "ppo" / "ESSGG-v0_1"
+    assert (run / "ESSGG-v0.zip").is_file()
+    config = (run / "ESSGG-v0" / "config.yml").read_text()
+    assert "MapEncoder" in config and "RecallReward" in config and "0.003" in config
