@@ -1,8 +1,8 @@
 """sb3-essgg: Stable-Baselines3 plugin for Embodied Semantic Scene Graph Generation.
 
-Importing the package registers the Gymnasium environments ``ESSGG-v0`` and
-``ESSGG-CachedVision-v0`` (Gymnasium ≥ 1.0 no longer reads entry points, so registration
-happens here; the rl-zoo takes ``--gym-packages sb3_essgg``).
+Importing the package registers the Gymnasium environments ``ESSGG-v0``,
+``ESSGG-CachedVision-v0`` and ``ESSGG-Explorer-v0`` (Gymnasium ≥ 1.0 no longer reads entry
+points, so registration happens here; the rl-zoo takes ``--gym-packages sb3_essgg``).
 """
 
 import gymnasium as gym
@@ -13,6 +13,9 @@ ENV_ID = "ESSGG-v0"
 #: ``ESSGG-v0`` with frozen ResNet18 features cached per pose (``CachedVisionWrapper``): the
 #: observation layout of the cached-vision variants (``agent_hyperparams(NAME, vision="cached")``).
 CACHED_VISION_ENV_ID = "ESSGG-CachedVision-v0"
+#: ``ESSGG-v0`` in the explorers' ``ExplorerObservation`` (memory map + scalars): the observation
+#: layout of the ``explorer_*`` agents of the registry.
+EXPLORER_ENV_ID = "ESSGG-Explorer-v0"
 
 # The env enforces its own ``max_steps`` (truncation), so no TimeLimit wrapper is added.
 if ENV_ID not in gym.registry:
@@ -20,5 +23,7 @@ if ENV_ID not in gym.registry:
 if CACHED_VISION_ENV_ID not in gym.registry:
     gym.register(id=CACHED_VISION_ENV_ID,
                  entry_point="sb3_essgg.features.vision_cache:make_cached_vision_env")
+if EXPLORER_ENV_ID not in gym.registry:
+    gym.register(id=EXPLORER_ENV_ID, entry_point="sb3_essgg.envs.explorer_obs:make_explorer_env")
 
-__all__ = ["CACHED_VISION_ENV_ID", "ENV_ID", "__version__"]
+__all__ = ["CACHED_VISION_ENV_ID", "ENV_ID", "EXPLORER_ENV_ID", "__version__"]

@@ -12,7 +12,8 @@ A checkpoint runs in an env built with its training ``env_kwargs`` (observation 
 too when given.
 
 Prints Node Recall, Mean Steps and Steps-for-Score-1 (mean ± std) per scene and overall, and
-with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting.
+with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting
+(into ``<out>-2``, ``-3``, … when ``--out`` already holds files, unless ``--overwrite``).
 """
 
 from __future__ import annotations
@@ -28,7 +29,7 @@ from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_mean_length
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.experiments.episodes import run_episodes, summarise
-from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir
+from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir, fresh_dir
 from sb3_essgg.metrics import mean_and_ci, recall_curves
 
 
@@ -119,7 +120,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--visibility-update", nargs="+", choices=VISIBILITY_MODES)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--deterministic", action="store_true")
-    parser.add_argument("--out", type=Path, help="folder for metrics.json/csv and PNGs")
+    parser.add_argument("--out", type=Path, help="folder for metrics.json/csv and PNGs; one "
+                        "that already holds files is kept and <out>-2, -3, … is used instead")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="write into --out even if it already holds files")
     parser.add_argument("--plots", type=int, default=3, help="top-down PNGs per setting")
     return parser
 
@@ -137,6 +141,11 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     if not 0.0 <= args.stop_prob <= 1.0:
         parser.error(f"--stop-prob {args.stop_prob}: expected a probability in [0, 1]")
     if args.out is not None:
+        fresh = args.out if args.overwrite else fresh_dir(args.out)
+        if fresh != args.out:
+            print(f"--out {str(args.out)!r} already holds files (another run's output): "
+                  f"writing to {str(fresh)!r} instead (--overwrite writes into it)")
+            args.out = fresh
         try:
             ensure_writable_dir(args.out, "--out")
         except ValueError as exc:

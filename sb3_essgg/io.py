@@ -163,3 +163,14 @@ def ensure_writable_dir(path: PathLike, what: str = "output folder") -> Path:
                          f"({exc.strerror or exc}): expected a folder this user can write to"
                          ) from exc
     return path
+
+
+def fresh_dir(path: PathLike) -> Path:
+    """``path`` when it does not exist or is an empty folder, else the first of ``<path>-2``,
+    ``<path>-3``, … that is: a folder name no earlier command has written into."""
+    path = Path(path)
+    candidate, k = path, 1
+    while candidate.exists() and (not candidate.is_dir() or any(candidate.iterdir())):
+        k += 1
+        candidate = path.with_name(f"{path.name}-{k}")
+    return candidate

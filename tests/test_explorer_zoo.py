@@ -39,3 +39,33 @@ def test_train_and_evaluate(tmp_path):
                              "FloorPlan14", "--episodes", "2"])
     overall = results["every_step"]["ppo"]["summary"]["overall"]
     assert overall["episodes"] == 2 and 0.0 < overall["node_recall_mean"] <= 1.0
+
+
+def test_explorer_env_id_is_the_wrapped_layout_and_loads_a_checkpoint(tmp_path):
+    """``gym.make("ESSGG-Explorer-v0")`` has the observation of the zoo's env_wrapper for the
+    explorers, so a checkpoint loads on it without hand wrapping and acts the same."""
+    import gymnasium as gym
+    import numpy as np
+    from rl_zoo3.utils import get_wrapper_class
+    from stable_baselines3 import PPO
+
+    from sb3_essgg import EXPLORER_ENV_ID
+    from sb3_essgg.envs import ESSGGEnv
+    from sb3_essgg.zoo.registry import registry_hyperparams
+
+    block = registry_hyperparams("explorer_thesis")["ESSGG-v0"]
+    zoo_env = get_wrapper_class(block)(ESSGGEnv(scenes=["FloorPlan4"], observe_rgb=False))
+    env = gym.make(EXPLORER_ENV_ID, scenes=["FloorPlan4"])
+    assert env.observation_space == zoo_env.observation_space
+    assert gym.make(EXPLORER_ENV_ID, radius=6).observation_space["map"].shape == (9, 13, 13)
+    model = PPO("MultiInputPolicy", zoo_env, n_steps=16, batch_size=16, n_epochs=1, seed=0,
+                policy_kwargs=block["policy_kwargs"], device="cpu")
+    model.learn(16)
+    model.save(tmp_path / "explorer.zip")
+    loaded = PPO.load(tmp_path / "explorer.zip", env=env, device="cpu")
+    obs, _ = env.reset(seed=3)
+    zoo_obs, _ = zoo_env.reset(seed=3)
+    for key in obs:
+        np.testing.assert_array_equal(obs[key], zoo_obs[key])
+    np.testing.assert_array_equal(loaded.predict(obs, deterministic=True)[0],
+                                  model.predict(zoo_obs, deterministic=True)[0])

@@ -83,3 +83,18 @@ def test_schema_missing_empty_and_truncated_files(tmp_path):
     atomic_savez(tmp_path / "nofield.npz", {"format_version": np.array(2)})
     with pytest.raises(_Err, match="missing field 'values'"):
         SCHEMA.load(tmp_path / "nofield.npz")
+
+
+def test_fresh_dir_never_names_a_folder_with_files(tmp_path):
+    from sb3_essgg.io import fresh_dir
+
+    out = tmp_path / "eval"
+    assert fresh_dir(out) == out  # missing
+    out.mkdir()
+    assert fresh_dir(out) == out  # empty
+    (out / "metrics.json").write_text("{}")
+    assert fresh_dir(out) == tmp_path / "eval-2"
+    (tmp_path / "eval-2").mkdir()
+    (tmp_path / "eval-2" / "x").write_text("")
+    (tmp_path / "eval-3").write_text("a file, not a folder")
+    assert fresh_dir(out) == tmp_path / "eval-4"

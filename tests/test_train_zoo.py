@@ -105,7 +105,7 @@ def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
                             "ESSGG-v0", "-f", str(tmp_path / "logs"), "-n", "45", "--no-render"],
                            cwd=tmp_path, capture_output=True, text=True, timeout=300)
     assert enjoy.returncode == 0, enjoy.stderr[-3000:]
-    assert "Mean episode length" in enjoy.stdout
+    assert "Mean episode length" in enjoy.stdout and "Node Recall" in enjoy.stdout
     video = subprocess.run([sys.executable, str(ROOT / "record_video.py"), "--algo", "a2c",
                             "--env", "ESSGG-v0", "-f", str(tmp_path / "logs"), "-n", "12",
                             "-o", str(tmp_path / "videos")],
@@ -140,7 +140,6 @@ def test_repo_hyperparams_build_and_learn(conf):
 
     from sb3_essgg.features import ESSGGExtractor
     from sb3_essgg.zoo import CACHED_VISION
-
     from sb3_essgg.zoo.registry import agent_spec
 
     hp = dict(runpy.run_path(str(conf))["hyperparams"]["ESSGG-v0"])
@@ -249,3 +248,34 @@ def test_plain_rl_zoo_train_with_eval_and_enjoy(tmp_path):
     model = A2C.load(run / "ESSGG-v0.zip", env=gym.make("ESSGG-v0"), device="cpu")
     obs = model.env.reset()
     assert model.predict(obs)[0].shape == (1, 2)
+
+
+def test_enjoy_prints_node_recall_and_steps_per_episode(capsys):
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    venv = cli.EpisodeMetricsPrinter(DummyVecEnv([lambda: gym.make(
+        "ESSGG-v0", scenes=["FloorPlan4"], max_steps=3, observe_rgb=False)]))
+    venv.reset()
+    for _ in range(6):  # two 3-step episodes: (move 0, rotate 1) turns in place, never Stop
+        venv.step(np.array([[0, 1]]))
+    venv.close()
+    out = capsys.readouterr().out.splitlines()
+    assert len(venv.recalls) == 2 and venv.steps == [3, 3]
+    assert out[:2] == [f"Node Recall {r:.3f} in 3 steps" for r in venv.recalls]
+    assert out[2] == f"2 episodes: mean Node Recall {sum(venv.recalls) / 2:.3f}, mean steps 3.00"
+
+
+def test_evaluate_keeps_an_existing_output_folder(tmp_path, capsys):
+    out = tmp_path / "ev"
+    out.mkdir()
+    (out / "report.md").write_text("another command's output")
+    base = ["--agent", "random", "--scenes", "FloorPlan14", "--episodes", "1", "--plots", "0"]
+    evaluate.main([*base, "--out", str(out)])
+    assert (out / "report.md").read_text() == "another command's output"
+    assert sorted(p.name for p in out.iterdir()) == ["report.md"]
+    assert (tmp_path / "ev-2" / "metrics.json").is_file()
+    assert "writing to" in capsys.readouterr().out
+    evaluate.main([*base, "--out", str(out), "--overwrite"])
+    assert (out / "metrics.json").is_file() and (out / "report.md").is_file()

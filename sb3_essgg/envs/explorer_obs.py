@@ -1,6 +1,7 @@
 """An egocentric top-down memory map of what the agent has observed, for small exploring policies.
 
-:class:`ExplorerObservation` wraps ``ESSGG-v0`` (use it as the rl-zoo ``env_wrapper``) and
+:class:`ExplorerObservation` wraps ``ESSGG-v0`` (the rl-zoo ``env_wrapper`` of the explorers;
+``gym.make("ESSGG-Explorer-v0")`` builds the wrapped env, :func:`make_explorer_env`) and
 replaces its padded-graph observation by two arrays built **only from the agent's own
 observations**: its pose (``obs["pose"]``), whether its last move succeeded
 (``info["move_success"]``), the action it took and its GSSG (``obs["gssg_*"]``: the objects it
@@ -230,3 +231,15 @@ class ExplorerObservation(gym.ObservationWrapper):
         )
         scalars[len(SCALARS) + int(obs["last_action"])] = 1.0
         return {"map": out, "scalars": scalars}
+
+
+def make_explorer_env(radius: int = 16, view_depth: int = 6, grid_size: float = 0.25,
+                      **env_kwargs: Any) -> gym.Env:
+    """The registered ``ESSGG-Explorer-v0``: ``ESSGG-v0`` (``observe_rgb=False``; any of its
+    kwargs) in an :class:`ExplorerObservation` with these wrapper kwargs — the observation
+    layout of the explorers, so ``PPO.load(path, env=gym.make("ESSGG-Explorer-v0"))`` reads
+    their checkpoints. The env's own reward is kept (``RecallReward`` is for training)."""
+    from sb3_essgg.envs.essgg_env import ESSGGEnv
+
+    return ExplorerObservation(ESSGGEnv(**{"observe_rgb": False, **env_kwargs}), radius,
+                               view_depth, grid_size)

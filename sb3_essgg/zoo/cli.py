@@ -32,6 +32,9 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
+
 from sb3_essgg import ENV_ID
 from sb3_essgg.zoo.registry import DEFAULT_AGENT, agent_spec, config_file_text
 
@@ -168,15 +171,49 @@ def _print_help(zoo_train: Any) -> None:
 
 
 def enjoy_main(argv: list[str] | None = None) -> None:
-    """``python enjoy.py …``: the zoo's playback with this project's algorithms registered."""
-    from rl_zoo3.enjoy import enjoy
+    """``python enjoy.py …``: the zoo's playback with this project's algorithms registered,
+    printing each finished episode's Node Recall and steps and their means at the end."""
+    import rl_zoo3.enjoy as zoo_enjoy
 
     from sb3_essgg.zoo.registration import register_zoo
 
     register_zoo(samplers=False)
     if argv is not None:
         sys.argv = [sys.argv[0], *argv]
-    enjoy()
+    zoo_make = zoo_enjoy.create_test_env
+    zoo_enjoy.create_test_env = lambda *a, **kw: EpisodeMetricsPrinter(zoo_make(*a, **kw))
+    try:
+        zoo_enjoy.enjoy()
+    finally:
+        zoo_enjoy.create_test_env = zoo_make
+
+
+class EpisodeMetricsPrinter(VecEnvWrapper):
+    """Prints the env's ``node_recall`` and ``steps`` infos at each episode's end (the zoo's
+    enjoy prints only rewards and lengths), and their means on ``close``."""
+
+    def __init__(self, venv: VecEnv) -> None:
+        super().__init__(venv)
+        self.recalls: list[float] = []
+        self.steps: list[int] = []
+
+    def reset(self) -> Any:
+        return self.venv.reset()
+
+    def step_wait(self) -> Any:
+        obs, rewards, dones, infos = self.venv.step_wait()
+        for done, info in zip(dones, infos, strict=True):
+            if done and "node_recall" in info:
+                self.recalls.append(float(info["node_recall"]))
+                self.steps.append(int(info["steps"]))
+                print(f"Node Recall {self.recalls[-1]:.3f} in {self.steps[-1]} steps")
+        return obs, rewards, dones, infos
+
+    def close(self) -> None:
+        if self.recalls:
+            print(f"{len(self.recalls)} episodes: mean Node Recall "
+                  f"{np.mean(self.recalls):.3f}, mean steps {np.mean(self.steps):.2f}")
+        self.venv.close()
 
 
 def record_video_main(argv: list[str] | None = None) -> None:
