@@ -5,6 +5,8 @@ Importing the package registers the Gymnasium environments ``ESSGG-v0``,
 points, so registration happens here; the rl-zoo takes ``--gym-packages sb3_essgg``).
 """
 
+import sys
+
 import gymnasium as gym
 
 __version__ = "0.1.0"
@@ -25,5 +27,10 @@ if CACHED_VISION_ENV_ID not in gym.registry:
                  entry_point="sb3_essgg.features.vision_cache:make_cached_vision_env")
 if EXPLORER_ENV_ID not in gym.registry:
     gym.register(id=EXPLORER_ENV_ID, entry_point="sb3_essgg.envs.explorer_obs:make_explorer_env")
+
+if "rl_zoo3" in sys.modules:  # the zoo imports its --gym-packages: stop a command it cannot run
+    from sb3_essgg.zoo.defaults import check_zoo_train_command
+
+    check_zoo_train_command((ENV_ID, CACHED_VISION_ENV_ID, EXPLORER_ENV_ID))
 
 __all__ = ["CACHED_VISION_ENV_ID", "ENV_ID", "EXPLORER_ENV_ID", "__version__"]

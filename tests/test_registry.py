@@ -145,3 +145,45 @@ def test_essgg_train_agent_from_another_folder(tmp_path):
     assert (run / "ESSGG-v0.zip").is_file()
     config = (run / "ESSGG-v0" / "config.yml").read_text()
     assert "MapEncoder" in config and "RecallReward" in config and "0.003" in config
+
+
+def test_default_agents_are_registry_entries_of_their_algorithm():
+    from sb3_essgg.zoo.defaults import DEFAULT_AGENT
+
+    for algo, name in DEFAULT_AGENT.items():
+        assert agent_spec(name).algo == algo, (algo, name)
+
+
+def test_the_zoos_own_command_without_conf_file_gets_one_line_naming_it():
+    from sb3_essgg.zoo.defaults import zoo_command_problem
+
+    ids = ("ESSGG-v0", "ESSGG-Explorer-v0")
+    line = zoo_command_problem(["--gym-packages", "sb3_essgg", "--algo", "a2c", "--env",
+                                "ESSGG-v0"], ids)
+    assert "\n" not in line and "--conf-file hyperparams/a2c.py" in line
+    assert "essgg-train --agent a2c" in line and "MlpPolicy" in line
+    assert (HYPERPARAMS / "a2c.py").is_file()
+    line = zoo_command_problem(["--algo=recurrent_a2c", "--env=ESSGG-Explorer-v0"], ids)
+    assert "hyperparams/a2c_lstm.py" in line
+    assert "--algo ppo" in zoo_command_problem(["--algo", "sac", "--env", "ESSGG-v0"], ids)
+    assert zoo_command_problem(["--algo", "a2c", "--env", "ESSGG-v0", "-conf", "x.py"],
+                               ids) is None
+    assert zoo_command_problem(["--algo", "a2c", "--env", "CartPole-v1"], ids) is None
+
+
+@pytest.mark.slow
+def test_plain_zoo_train_without_conf_file_stops_with_that_line(tmp_path):
+    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
+    proc = subprocess.run([sys.executable, "-m", "rl_zoo3.train", "--gym-packages", "sb3_essgg",
+                           "--algo", "a2c", "--env", "ESSGG-v0", "-n", "10", "-f", "logs"],
+                          cwd=tmp_path, capture_output=True, text=True, timeout=300, env=env)
+    assert proc.returncode == 1
+    assert proc.stderr.strip().splitlines() == [
+        "error: " + zoo_problem_line()], proc.stderr[-2000:]
+    assert not (tmp_path / "logs").exists()
+
+
+def zoo_problem_line() -> str:
+    from sb3_essgg.zoo.defaults import zoo_command_problem
+
+    return zoo_command_problem(["--algo", "a2c", "--env", "ESSGG-v0"], ("ESSGG-v0",))

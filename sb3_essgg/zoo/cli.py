@@ -7,7 +7,7 @@ parses ``sys.argv``:
   ``--algo`` its algorithm and ``--conf-file`` a config that looks it up, so it works from any
   folder (the configuration ships inside the package);
 * without ``--agent`` or ``--conf-file``, the registry's default entry for ``--algo``
-  (:data:`~sb3_essgg.zoo.registry.DEFAULT_AGENT`), so ``python train.py --algo a2c --env
+  (:data:`~sb3_essgg.zoo.defaults.DEFAULT_AGENT`), so ``python train.py --algo a2c --env
   ESSGG-v0`` trains the shipped A2C;
 * the config's ``env_kwargs`` are also given to the zoo's evaluation env (``--eval-freq``,
   ``-optimize``): rl-zoo3 2.9 copies them only when they come from ``--env-kwargs``, and a
@@ -36,7 +36,8 @@ import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from sb3_essgg import ENV_ID
-from sb3_essgg.zoo.registry import DEFAULT_AGENT, agent_spec, config_file_text
+from sb3_essgg.zoo.defaults import DEFAULT_AGENT
+from sb3_essgg.zoo.registry import agent_spec, config_file_text
 
 
 def _parser() -> argparse.ArgumentParser:

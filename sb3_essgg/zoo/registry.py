@@ -138,11 +138,6 @@ RENAMED: dict[str, str] = {
     "reinforce": "reinforce_lstm",
 }
 
-#: The entry ``train.py --algo ALGO`` trains without ``--conf-file``.
-DEFAULT_AGENT: dict[str, str] = {"a2c": "a2c", "ppo": "ppo", "ppo_lstm": "ppo_lstm",
-                                 "recurrent_a2c": "a2c_lstm", "reinforce": "reinforce_lstm"}
-
-
 def agent_spec(name: str) -> AgentSpec:
     """The :class:`AgentSpec` of ``name``; ValueError saying what a renamed name is now, or
     listing the known names."""
