@@ -28,6 +28,11 @@ def evaluate() -> None:
     _main("sb3_essgg.evaluate")
 
 
+def plot_training() -> None:
+    """``essgg-plot-training``: ``python -m sb3_essgg.experiments.training_curve``."""
+    _main("sb3_essgg.experiments.training_curve")
+
+
 def tuning_report() -> None:
     """``essgg-tuning-report``: ``python -m sb3_essgg.tuning.report``."""
     _main("sb3_essgg.tuning.report")
