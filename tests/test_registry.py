@@ -110,6 +110,9 @@ def test_agent_flag_becomes_algo_and_a_lookup_config(tmp_path):
         "--algo=a2c", "--conf-file=x.py"]
     with pytest.raises(ValueError, match="trained with --algo ppo, not --algo a2c"):
         cli.with_agent_config(["--agent", "explorer_thesis", "--algo", "a2c"], tmp_path)
+    with pytest.raises(ValueError, match="--env ESSGG-Explorer-v0: the registry's configs"):
+        cli.with_agent_config(["--agent", "explorer_thesis", "--env", "ESSGG-Explorer-v0"],
+                              tmp_path)
     with pytest.raises(ValueError, match="give one"):
         cli.with_agent_config(["--agent", "a2c", "--conf-file", "x.py"], tmp_path)
     with pytest.raises(ValueError, match="renamed: use a2c_lstm"):

@@ -86,7 +86,8 @@ def with_agent_config(argv: list[str], folder: str | Path) -> list[str]:
     file that looks the entry up (``--env ESSGG-v0`` added when absent: the zoo's default is
     CartPole); ``argv`` unchanged when it has a ``--conf-file``.
 
-    :raises ValueError: ``--agent`` beside ``--conf-file``, or beside a different ``--algo``.
+    :raises ValueError: ``--agent`` beside ``--conf-file``, or beside a different ``--algo``
+        or ``--env``.
     """
     agent_args, argv = _agent_parser().parse_known_args(argv)
     name, args = agent_args.agent, parse_known(argv)
@@ -98,6 +99,10 @@ def with_agent_config(argv: list[str], folder: str | Path) -> list[str]:
         name = DEFAULT_AGENT[args.algo]
     elif args.conf_file is not None:
         raise ValueError(f"--agent {name!r} and --conf-file {args.conf_file!r}: give one")
+    if given_env and args.env != ENV_ID:
+        raise ValueError(f"--env {args.env}: the registry's configs train on {ENV_ID} (an "
+                         "explorer adds its ExplorerObservation as the zoo's env_wrapper; "
+                         "ESSGG-Explorer-v0 is for loading its checkpoints)")
     spec = agent_spec(name)
     if given_algo and args.algo != spec.algo:
         raise ValueError(f"--agent {name!r} is trained with --algo {spec.algo}, "

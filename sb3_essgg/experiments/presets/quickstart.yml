@@ -4,6 +4,8 @@
 # evaluation episodes on the test kitchens FloorPlan13-15 beside the random walk and the frontier
 # explorer of its own mean length (the verdicts of report/report.md) and the no-learning
 # baselines. Deterministic actions, as selected for explorer_thesis. One seed: not a result.
+# `python -m sb3_essgg.experiments.ablation --preset quickstart --out OUT --workers 2` took
+# 4 min 56 s on the 2-core machine at load average 2.7-5.7 (training ~200 env steps/s).
 description: explorer (quick), 1 seed x 50k steps, deterministic, 30 test episodes
 agents: [explorer_quick]
 seeds: [0]
