@@ -117,6 +117,9 @@ def test_agent_flag_becomes_algo_and_a_lookup_config(tmp_path):
         cli.with_agent_config(["--agent", "a2c", "--conf-file", "x.py"], tmp_path)
     with pytest.raises(ValueError, match="renamed: use a2c_lstm"):
         cli.with_agent_config(["--agent", "recurrent_a2c"], tmp_path)
+    with pytest.raises(SystemExit, match="'hyperparams/reinforce.py': no such file .*"
+                                         "renamed: use reinforce_lstm"):
+        cli.train_main(["--algo", "reinforce", "--conf-file", "hyperparams/reinforce.py"])
 
 
 def _train(args: list[str], cwd: Path) -> subprocess.CompletedProcess:

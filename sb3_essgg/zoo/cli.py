@@ -37,7 +37,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
 from sb3_essgg import ENV_ID
 from sb3_essgg.zoo.defaults import DEFAULT_AGENT
-from sb3_essgg.zoo.registry import agent_spec, config_file_text
+from sb3_essgg.zoo.registry import RENAMED, agent_spec, config_file_text
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -62,7 +62,9 @@ def load_config(path: str | Path) -> dict[str, Any]:
     would be), or of a ``.yml`` file (read by the zoo itself; returned as {} here)."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"--conf-file {str(path)!r}: no such file")
+        renamed = RENAMED.get(path.stem)
+        hint = f" (registry entry {path.stem!r} was renamed: use {renamed})" if renamed else ""
+        raise FileNotFoundError(f"--conf-file {str(path)!r}: no such file{hint}")
     if path.suffix != ".py":
         return {}
     ns = runpy.run_path(str(path))
@@ -146,11 +148,11 @@ def train_main(argv: list[str] | None = None) -> None:
         _print_help(zoo_train.train)
     with tempfile.TemporaryDirectory(prefix="essgg-agent-") as folder:
         try:
-            argv = with_agent_config(argv, folder)
-        except ValueError as err:
+            argv = with_eval_env_kwargs(with_agent_config(argv, folder))
+        except (ValueError, FileNotFoundError) as err:
             raise SystemExit(f"train.py: {err}") from None
         # The tuning flags (--seeds-per-trial, …) are ours: removed before the zoo parses argv.
-        zoo_argv, tuning = split_tuning_argv(with_eval_env_kwargs(argv))
+        zoo_argv, tuning = split_tuning_argv(argv)
         sys.argv = [sys.argv[0], *zoo_argv]
         zoo_manager = zoo_train.ExperimentManager
         zoo_train.ExperimentManager = functools.partial(TuningExperimentManager, tuning=tuning)
