@@ -8,8 +8,9 @@ Usage::
         [--visibility-update every_step once_per_pose once_per_position] [--out logs/eval]
 
 A checkpoint runs in an env built with its training ``env_kwargs`` (observation layout), with
-``scenes`` and ``max_steps`` from the command line, and ``visibility_update`` / ``step_penalty``
-too when given.
+``scenes`` from the command line, and ``max_steps`` (default: the training cap, e.g. 200 for
+``explorer_full``; 40 for the reference agents), ``visibility_update`` / ``step_penalty`` too
+when given.
 
 Prints Node Recall, Mean Steps and Steps-for-Score-1 (mean ± std) per scene and overall, and
 with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting
@@ -115,7 +116,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--scenes", nargs="+", default=["test"],
                         help="split name(s) (train/test/all), scene names or .scene.npz paths")
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--max-steps", type=int, default=40)
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="episode cap (default: the checkpoint's training cap, else 40)")
     parser.add_argument("--step-penalty", type=float)
     parser.add_argument("--visibility-update", nargs="+", choices=VISIBILITY_MODES)
     parser.add_argument("--seed", type=int, default=0)
@@ -134,7 +136,8 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     parser = _parser()
     args = parser.parse_args(argv)
     for flag, value, least in (("--episodes", args.episodes, 1), ("--seed", args.seed, 0),
-                               ("--max-steps", args.max_steps, 1), ("--plots", args.plots, 0),
+                               ("--max-steps", 1 if args.max_steps is None else args.max_steps, 1),
+                               ("--plots", args.plots, 0),
                                ("--exp-id", args.exp_id, 0), ("--spin-steps", args.spin_steps, 0)):
         if value < least:
             parser.error(f"{flag} {value}: expected an integer ≥ {least}")
@@ -163,7 +166,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
         model, config, path = load_model(args.algo, args.folder, args.exp_id, args.load_best)
         print(f"loaded {path}")
-    trained_mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
+    trained = config.get("env_kwargs") or {}
+    trained_mode = trained.get("visibility_update", "every_step")
+    if args.max_steps is None:
+        args.max_steps = int(trained.get("max_steps", 40))
     results: dict[str, Any] = {}
     for mode in args.visibility_update or [trained_mode]:
         overrides: dict[str, Any] = {"scenes": scenes, "max_steps": args.max_steps,

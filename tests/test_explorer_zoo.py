@@ -27,7 +27,7 @@ def test_train_and_evaluate(tmp_path):
         "from sb3_essgg.zoo.explorer import explorer_hyperparams\n"
         "hyperparams = explorer_hyperparams(radius=6)\n"
         "hyperparams['ESSGG-v0'].update(n_envs=2, n_steps=32, batch_size=32, n_epochs=1)\n"
-        "hyperparams['ESSGG-v0']['env_kwargs']['scenes'] = ['FloorPlan4']\n")
+        "hyperparams['ESSGG-v0']['env_kwargs'].update(scenes=['FloorPlan4'], max_steps=12)\n")
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "ppo", "--env", "ESSGG-v0",
            "--conf-file", str(conf), "-n", "64", "-f", str(tmp_path / "logs"), "--seed", "0",
@@ -39,6 +39,9 @@ def test_train_and_evaluate(tmp_path):
                              "FloorPlan14", "--episodes", "2"])
     overall = results["every_step"]["ppo"]["summary"]["overall"]
     assert overall["episodes"] == 2 and 0.0 < overall["node_recall_mean"] <= 1.0
+    # evaluated under the training cap (12), not evaluate's former fixed 40
+    assert len(results["every_step"]["ppo"]["recall_curve"]) == 13
+    assert overall["steps_mean"] <= 12
 
 
 def test_explorer_env_id_is_the_wrapped_layout_and_loads_a_checkpoint(tmp_path):
