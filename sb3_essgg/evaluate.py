@@ -8,11 +8,13 @@ Usage::
         [--visibility-update every_step once_per_pose once_per_position] [--out logs/eval]
 
 A checkpoint runs in an env built with its training ``env_kwargs`` (observation layout), with
-``scenes`` and ``max_steps`` from the command line, and ``visibility_update`` / ``step_penalty``
-too when given.
+``scenes`` from the command line, and ``max_steps`` (default: the training cap, e.g. 200 for
+``explorer_full``; 40 for the reference agents), ``visibility_update`` / ``step_penalty`` too
+when given.
 
 Prints Node Recall, Mean Steps and Steps-for-Score-1 (mean ± std) per scene and overall, and
-with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting.
+with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting
+(into ``<out>-2``, ``-3``, … when ``--out`` already holds files, unless ``--overwrite``).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_mean_length
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.experiments.episodes import run_episodes, summarise
-from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir
+from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir, fresh_dir
 from sb3_essgg.metrics import mean_and_ci, recall_curves
 
 
@@ -114,12 +116,16 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--scenes", nargs="+", default=["test"],
                         help="split name(s) (train/test/all), scene names or .scene.npz paths")
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--max-steps", type=int, default=40)
+    parser.add_argument("--max-steps", type=int, default=None,
+                        help="episode cap (default: the checkpoint's training cap, else 40)")
     parser.add_argument("--step-penalty", type=float)
     parser.add_argument("--visibility-update", nargs="+", choices=VISIBILITY_MODES)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--deterministic", action="store_true")
-    parser.add_argument("--out", type=Path, help="folder for metrics.json/csv and PNGs")
+    parser.add_argument("--out", type=Path, help="folder for metrics.json/csv and PNGs; one "
+                        "that already holds files is kept and <out>-2, -3, … is used instead")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="write into --out even if it already holds files")
     parser.add_argument("--plots", type=int, default=3, help="top-down PNGs per setting")
     return parser
 
@@ -130,13 +136,19 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     parser = _parser()
     args = parser.parse_args(argv)
     for flag, value, least in (("--episodes", args.episodes, 1), ("--seed", args.seed, 0),
-                               ("--max-steps", args.max_steps, 1), ("--plots", args.plots, 0),
+                               ("--max-steps", 1 if args.max_steps is None else args.max_steps, 1),
+                               ("--plots", args.plots, 0),
                                ("--exp-id", args.exp_id, 0), ("--spin-steps", args.spin_steps, 0)):
         if value < least:
             parser.error(f"{flag} {value}: expected an integer ≥ {least}")
     if not 0.0 <= args.stop_prob <= 1.0:
         parser.error(f"--stop-prob {args.stop_prob}: expected a probability in [0, 1]")
     if args.out is not None:
+        fresh = args.out if args.overwrite else fresh_dir(args.out)
+        if fresh != args.out:
+            print(f"--out {str(args.out)!r} already holds files (another run's output): "
+                  f"writing to {str(fresh)!r} instead (--overwrite writes into it)")
+            args.out = fresh
         try:
             ensure_writable_dir(args.out, "--out")
         except ValueError as exc:
@@ -154,7 +166,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
         model, config, path = load_model(args.algo, args.folder, args.exp_id, args.load_best)
         print(f"loaded {path}")
-    trained_mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
+    trained = config.get("env_kwargs") or {}
+    trained_mode = trained.get("visibility_update", "every_step")
+    if args.max_steps is None:
+        args.max_steps = int(trained.get("max_steps", 40))
     results: dict[str, Any] = {}
     for mode in args.visibility_update or [trained_mode]:
         overrides: dict[str, Any] = {"scenes": scenes, "max_steps": args.max_steps,
