@@ -10,24 +10,64 @@ one, and an interrupted write leaves the destination untouched (the temporary fi
 field is present with the expected dtype kind and number of dimensions, ``format_version`` is
 the one this package reads, and the fields named ``finite`` hold no NaN or infinity. Errors are
 raised as the schema's own exception type and name the file, the field and what was expected.
+
+:func:`read_file` is the one way bookkeeping files (JSON records, CSV tables, torch state) are
+read back: a file that exists but does not parse (truncated, hand-edited, not text) raises
+:class:`CorruptFileError` naming the file, what it is and what to do, instead of a bare
+``JSONDecodeError`` / ``UnicodeDecodeError`` / ``ParserError`` that names nothing.
 """
 
 from __future__ import annotations
 
 import json
 import os
+import pickle
 import tempfile
 import zipfile
 import zlib
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 import numpy as np
 
 PathLike = str | os.PathLike
+T = TypeVar("T")
+
+#: What parsers raise on a file that is not what it should be: JSON and CSV errors and
+#: UnicodeDecodeError are ValueErrors; torch raises RuntimeError / UnpicklingError / EOFError on
+#: a truncated zip or pickle.
+_PARSE_ERRORS = (ValueError, KeyError, TypeError, RuntimeError, EOFError, OSError,
+                 pickle.UnpicklingError, zipfile.BadZipFile, zlib.error)
+
+
+class CorruptFileError(ValueError):
+    """A file that exists but does not read back as what it should be."""
+
+
+def read_file(path: PathLike, load: Callable[[Path], T], what: str, fix: str) -> T:
+    """``load(path)``; a file that does not parse raises :class:`CorruptFileError`.
+
+    :param what: how the message names the file, e.g. ``"run record"``.
+    :param fix: what to do about it, e.g. ``"delete it and rerun to recompute the run"``.
+    A missing file raises ``FileNotFoundError`` naming ``what`` (callers check presence first
+    where absence is normal).
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} {str(path)!r} does not exist; {fix}")
+    try:
+        return load(path)
+    except _PARSE_ERRORS as exc:
+        raise CorruptFileError(f"{what} {str(path)!r} is truncated or corrupt "
+                               f"({type(exc).__name__}: {exc}); {fix}") from exc
+
+
+def read_json(path: PathLike, what: str, fix: str) -> Any:
+    """The JSON value in ``path`` (UTF-8), through :func:`read_file`."""
+    return read_file(path, lambda p: json.loads(p.read_text(encoding="utf-8")), what, fix)
 
 
 @contextmanager

@@ -13,7 +13,7 @@ import sb3_essgg  # noqa: F401  (registers ESSGG-v0)
 from sb3_essgg.expert.generate import DemoFormatError, generate, load_demos
 from sb3_essgg.expert.generate import main as generate_main
 from sb3_essgg.imitation.pretrain import PretrainConfig, pretrain
-from sb3_essgg.io import atomic_savez
+from sb3_essgg.io import CorruptFileError, atomic_savez
 from sb3_essgg.scenes import SPLITS, SceneFormatError, load_scene
 from sb3_essgg.scenes.catalog import SUFFIX
 
@@ -208,6 +208,17 @@ def test_pretrain_resume_refuses_other_demos_of_the_same_names(demo_dir, tmp_pat
         pretrain(PretrainConfig(other, out, epochs=2, resume=True, **TINY_PRETRAIN))
     again = pretrain(PretrainConfig(demo_dir, out, epochs=2, resume=True, **TINY_PRETRAIN))
     assert [r["epoch"] for r in again["history"]] == [1, 2]  # the same demos still resume
+
+
+def test_truncated_pretrain_state_names_the_file_and_the_fix(demo_dir, tmp_path):
+    out = tmp_path / "run"
+    pretrain(PretrainConfig(demo_dir, out, epochs=1, **TINY_PRETRAIN))
+    state = out / "state.pt"
+    state.write_bytes(state.read_bytes()[: state.stat().st_size // 2])  # killed mid-copy
+    with pytest.raises(CorruptFileError, match=rf"pretraining resume state '{state}' is "
+                                               r"truncated or corrupt \(\w+: .*\); delete it "
+                                               r"\(or drop --resume\)"):
+        pretrain(PretrainConfig(demo_dir, out, epochs=2, resume=True, **TINY_PRETRAIN))
 
 
 def test_pretrain_out_is_checked_before_any_work(tmp_path):

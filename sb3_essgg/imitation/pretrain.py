@@ -51,7 +51,7 @@ from sb3_essgg.imitation.dataset import (
     split_by_trajectory,
 )
 from sb3_essgg.imitation.model import ImitationAgent
-from sb3_essgg.io import atomic_torch_save, atomic_write_json, ensure_writable_dir
+from sb3_essgg.io import atomic_torch_save, atomic_write_json, ensure_writable_dir, read_file
 
 GRAD_CLIP = 0.5  # thesis Table 8
 #: Config entries that may change on --resume (they do not change what an epoch computes).
@@ -211,7 +211,9 @@ def _resume(state_path: Path, cfg: PretrainConfig, metrics: dict[str, Any],
             ) -> tuple[int, int]:
     """Load ``state.pt`` into ``agent``, ``optimizer`` and ``metrics`` (in place) after checking
     that it was written with the same settings; returns ``(first epoch to run, bad epochs)``."""
-    state = torch.load(state_path, map_location=dev, weights_only=True)
+    state = read_file(state_path, lambda p: torch.load(p, map_location=dev, weights_only=True),
+                      "pretraining resume state",
+                      "delete it (or drop --resume) to pretrain again from epoch 1")
     config = metrics["config"]
     old = {k: v for k, v in state["metrics"]["config"].items() if k not in RESUMABLE_CHANGES}
     new = {k: v for k, v in config.items() if k not in RESUMABLE_CHANGES}
