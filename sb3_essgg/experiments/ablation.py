@@ -12,10 +12,18 @@ agents, seeds, training steps, visibility rules, vision mode, model/env override
 evaluation. The options ``--agents``, ``--seeds``, ``--timesteps``, ``--visibility-update`` and
 ``--imitation-warm-start ENCODER.pt`` (thesis 6.4.2) replace the preset's values.
 
-The run list is every agent × seed × visibility rule (training runs, :mod:`.runs`) plus one
-set of shared baselines per seed × visibility rule. Rerunning the same command skips finished
-runs and resumes interrupted ones from their last checkpoint; a run that crashes is reported
-and the others go on (the exit status is 1 if any failed). Runs execute in ``--workers`` local
+The preset and the replacements are checked against :mod:`.schema` before anything runs
+(types, ranges, known agents and splits, no repeated agent or seed, no unknown key). The run
+list is every agent × seed × visibility rule (training runs, :mod:`.runs`) plus one set of
+shared baselines per seed × visibility rule (:mod:`.baselines`). Each invocation appends its
+record to ``OUT/invocations.jsonl`` (:mod:`.invocations`). Every run and table records the hash
+of its settings (:mod:`.specs`): rerunning the same command skips what is finished with the
+same settings, resumes interrupted runs from their last checkpoint and recomputes evaluation
+and baseline tables that are missing, unreadable or stale. A run folder trained with other
+settings (e.g. another ``--timesteps``) stops the invocation before any work, naming the folder
+and the differing settings; ``--replace`` moves such folders to ``OUT/replaced/`` and trains
+them again. A run that crashes is reported and the others go on (the exit status is 1 if any
+failed). Runs execute in ``--workers`` local
 processes (one torch thread each), as Ray tasks on an existing cluster (``--backend ray``), or
 only the ``--shard i/n`` part of the list; results land in the same folder whichever way.
 At the end (unless ``--no-report``) :mod:`.report` writes ``OUT/report/``.
@@ -37,16 +45,15 @@ import yaml
 from tqdm import tqdm
 
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
-from sb3_essgg.experiments.agents import agent_spec
-from sb3_essgg.experiments.runs import BaselineSpec, EvalConfig, RunSpec
-from sb3_essgg.io import atomic_write_json
-
-PRESET_KEYS = {"description", "agents", "seeds", "timesteps", "visibility_update", "vision",
-               "save_freq", "overrides", "eval"}
+from sb3_essgg.experiments.baselines import BaselineSpec
+from sb3_essgg.experiments.invocations import append_invocation
+from sb3_essgg.experiments.schema import PresetError, validate_preset
+from sb3_essgg.experiments.specs import EvalConfig, RunSpec
 
 
 def load_preset(name_or_path: str) -> dict[str, Any]:
-    """A preset by name (shipped ``presets/<name>.yml``) or path; errors name the file."""
+    """A preset by name (shipped ``presets/<name>.yml``) or path, checked against
+    :mod:`.schema`; errors name the file."""
     path = Path(name_or_path)
     if path.suffix not in (".yml", ".yaml"):
         shipped = resources.files("sb3_essgg.experiments") / "presets" / f"{name_or_path}.yml"
@@ -60,19 +67,7 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
         if not path.is_file():
             raise FileNotFoundError(f"preset file {str(path)!r} does not exist")
         text, where = path.read_text(), f"preset file {str(path)!r}"
-    preset = yaml.safe_load(text)
-    if not isinstance(preset, dict):
-        raise ValueError(f"{where}: expected a mapping of {sorted(PRESET_KEYS)}")
-    unknown = set(preset) - PRESET_KEYS
-    missing = {"agents", "seeds", "timesteps"} - set(preset)
-    if unknown or missing:
-        raise ValueError(f"{where}: unknown keys {sorted(unknown)}, missing {sorted(missing)}")
-    for agent in preset["agents"]:
-        agent_spec(agent)  # names the unknown agent
-    for mode in preset.get("visibility_update", ["every_step"]):
-        if mode not in VISIBILITY_MODES:
-            raise ValueError(f"{where}: visibility_update {mode!r}, expected {VISIBILITY_MODES}")
-    return preset
+    return validate_preset(yaml.safe_load(text), where)
 
 
 def plan(preset: dict[str, Any], warm_start: str | None = None
@@ -110,7 +105,8 @@ def _execute(spec: RunSpec | BaselineSpec, out: str, progress_bar: bool = False
     """One run in this process (a worker or a Ray task); failures become a status."""
     import torch
 
-    from sb3_essgg.experiments.runs import execute, execute_baselines
+    from sb3_essgg.experiments.baselines import execute_baselines
+    from sb3_essgg.experiments.runs import execute
 
     torch.set_num_threads(1)
     try:
@@ -177,16 +173,52 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--address", help="Ray cluster address (e.g. auto); default: start one")
     p.add_argument("--shard", help="run only part i/n of the run list (job arrays)")
     p.add_argument("--no-report", action="store_true", help="skip the report at the end")
+    p.add_argument("--replace", action="store_true",
+                   help="move run folders trained with other settings to OUT/replaced/ and "
+                        "train them again (default: refuse)")
     return p
+
+
+def _settings(args: argparse.Namespace) -> dict[str, Any]:
+    """The preset with the command-line replacements, checked like a file."""
+    preset = load_preset(args.preset)
+    given = [k for k in ("agents", "seeds", "timesteps", "visibility_update")
+             if getattr(args, k) is not None]
+    if not given:
+        return preset
+    merged = {**preset, **{k: getattr(args, k) for k in given}}
+    flags = " ".join(f"--{k.replace('_', '-')}" for k in given)
+    return validate_preset(merged, f"preset {args.preset!r} with {flags}")
+
+
+def refuse_conflicts(runs: list[RunSpec], out: Path, replace: bool) -> None:
+    """Stop before any work if a run folder holds training with other settings; with
+    ``replace``, move such folders to ``OUT/replaced/<run_id>-<n>/`` instead (nothing is
+    deleted)."""
+    from sb3_essgg.experiments.runs import trained_conflict
+
+    conflicts = [(r, msg) for r in runs
+                 if (msg := trained_conflict(r, out / "runs" / r.run_id))]
+    if conflicts and not replace:
+        lines = "\n".join(f"  {msg}" for _, msg in conflicts)
+        raise SystemExit(f"error: {len(conflicts)} run folder(s) of --out {str(out)!r} hold "
+                         f"training with other settings than this invocation:\n{lines}\n"
+                         "use a fresh --out, or --replace to move them to "
+                         f"{str(out / 'replaced')!r} and train them again")
+    for run, _ in conflicts:
+        n = 1 + sum(1 for _ in (out / "replaced").glob(f"{run.run_id}-*"))
+        dest = out / "replaced" / f"{run.run_id}-{n}"
+        dest.parent.mkdir(parents=True, exist_ok=True)
+        (out / "runs" / run.run_id).rename(dest)
+        print(f"moved {out / 'runs' / run.run_id} (other settings) to {dest}")
 
 
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     args = _parser().parse_args(argv)
-    preset = load_preset(args.preset)
-    for key in ("agents", "seeds", "timesteps", "visibility_update"):
-        if getattr(args, key) is not None:
-            preset[key] = getattr(args, key)
-    preset = load_preset_dict(preset)
+    try:
+        preset = _settings(args)
+    except PresetError as err:
+        raise SystemExit(f"error: {err}") from err
     if args.workers < 1:
         raise SystemExit(f"--workers {args.workers}: expected ≥ 1")
     if args.imitation_warm_start and not Path(args.imitation_warm_start).is_file():
@@ -194,8 +226,10 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     args.out.mkdir(parents=True, exist_ok=True)
     if not os.access(args.out, os.W_OK):
         raise SystemExit(f"--out {str(args.out)!r} is not writable")
-    atomic_write_json(args.out / "preset.json", {**preset, "name": str(args.preset)})
     runs, baselines = plan(preset, args.imitation_warm_start)
+    refuse_conflicts(runs, args.out, args.replace)
+    append_invocation(args.out, sys.argv[1:] if argv is None else argv, str(args.preset),
+                      preset, [*baselines, *runs], args.shard)
     specs = shard([*baselines, *runs], args.shard)
     results = run_all(specs, args.out, args.workers, args.backend, args.address)
     failed = [r for r in results if r["status"] == "failed"]
@@ -210,15 +244,6 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     if failed:
         raise SystemExit(1)
     return results
-
-
-def load_preset_dict(preset: dict[str, Any]) -> dict[str, Any]:
-    """Validate an in-memory preset (after command-line replacements) like a file."""
-    for agent in preset["agents"]:
-        agent_spec(agent)
-    if int(preset["timesteps"]) < 1:
-        raise ValueError(f"timesteps={preset['timesteps']!r}: expected ≥ 1")
-    return dict(preset)
 
 
 if __name__ == "__main__":

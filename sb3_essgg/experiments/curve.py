@@ -27,20 +27,34 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from sb3_essgg.io import read_file
+
 CURVE_COLUMNS = ["env_steps", "split", "node_recall", "node_recall_ci95", "steps", "random_eq",
                  "random_eq_ci95"]
 
 
+def read_curve(path: Path) -> pd.DataFrame:
+    """The rows of a ``curve.csv`` (:class:`~sb3_essgg.io.CorruptFileError` naming it if it
+    does not parse)."""
+    return read_file(path, lambda p: pd.read_csv(p, dtype={"settings_hash": str}),
+                     "learning-curve table", "delete it and rerun the ablation runner to "
+                     "recompute it")
+
+
 def collect_curves(out: Path, runs: list[dict[str, Any]]) -> pd.DataFrame:
     """The ``curve.csv`` rows of the finished ``runs`` (their ``result.json``), with
-    ``agent``, ``seed`` and ``visibility_update`` columns; empty if no run has a curve."""
+    ``agent``, ``seed`` and ``visibility_update`` columns; empty if no run has a curve. Rows
+    whose ``settings_hash`` is not the one the run record names are left out."""
     frames = []
     for res in runs:
         path = out / "runs" / res["run"] / "curve.csv"
         if path.is_file():
             spec = res["spec"]
-            frames.append(pd.read_csv(path).assign(agent=spec["agent"], seed=spec["seed"],
-                                                   visibility_update=spec["visibility_update"]))
+            df = read_curve(path)
+            if "settings_hash" in df.columns and res.get("curve"):
+                df = df[df.pop("settings_hash") == res["curve"]]
+            frames.append(df.assign(agent=spec["agent"], seed=spec["seed"],
+                                    visibility_update=spec["visibility_update"]))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 

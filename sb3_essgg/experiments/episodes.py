@@ -6,12 +6,15 @@ columns ``episode`` (index within the evaluation), ``scene``, the env's
 ``episode_metrics`` (``node_recall``, ``steps``, ``edge_recall``,
 ``path_length``, ``move_success_rate``, ``return``) and ``r0 … rT``, the Node Recall after
 k = 0 … T steps (T = the evaluation's step cap; an episode that ended earlier keeps its final
-recall). Files are written atomically, so a table that exists is complete.
+recall). Files are written atomically, so a table that exists is complete; a table written
+by the runner also has a ``settings_hash`` column (:mod:`.identity`), and
+:func:`check_table` says why a table cannot be used as the one a setting asks for.
 """
 
 from __future__ import annotations
 
 import re
+import warnings
 from collections import defaultdict
 from collections.abc import Callable
 from pathlib import Path
@@ -22,10 +25,12 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from sb3_essgg.io import atomic_open
+from sb3_essgg.io import CorruptFileError, atomic_open, read_file
 from sb3_essgg.metrics import aggregate
 
 METRICS = ("node_recall", "steps", "edge_recall", "path_length", "move_success_rate", "return")
+HASH_COLUMN = "settings_hash"
+_FIX = "delete it and rerun the ablation runner to recompute it"
 
 
 def run_episodes(env: gym.Env, agent: Any, n_episodes: int, seed: int | None = None,
@@ -102,17 +107,61 @@ def play(env: gym.Env, agent: Any, n_episodes: int, seed: int, max_steps: int,
     return pd.DataFrame(rows)
 
 
-def write_table(df: pd.DataFrame, path: Path) -> Path:
-    """Write ``df`` as CSV atomically."""
+def write_table(df: pd.DataFrame, path: Path, settings_hash: str | None = None) -> Path:
+    """Write ``df`` as CSV atomically, with ``settings_hash`` in every row if given."""
+    if settings_hash is not None:
+        df = df.assign(**{HASH_COLUMN: settings_hash})
     with atomic_open(path, "w", newline="") as fh:
         df.to_csv(fh, index=False)
     return path
 
 
 def read_table(path: Path) -> pd.DataFrame:
-    """A table written by :func:`write_table`; ValueError naming the file if it is not one."""
-    df = pd.read_csv(path)
+    """A table written by :func:`write_table`; :class:`~sb3_essgg.io.CorruptFileError` (a
+    ValueError) naming the file if it does not parse or lacks the episode columns."""
+    # A hash of digits and 'e' only would otherwise read as a number.
+    df = read_file(path, lambda p: pd.read_csv(p, dtype={HASH_COLUMN: str}), "episode table",
+                   _FIX)
     missing = [c for c in ("episode", "scene", "node_recall", "steps") if c not in df.columns]
     if missing:
-        raise ValueError(f"episode table {str(path)!r}: missing columns {missing}")
+        raise CorruptFileError(f"episode table {str(path)!r}: missing columns {missing}; {_FIX}")
     return df
+
+
+def check_table(path: Path, settings_hash: str | None, episodes: int | None
+                ) -> tuple[pd.DataFrame | None, str | None]:
+    """(the table, None) if ``path`` holds the finished table of ``settings_hash`` with
+    ``episodes`` rows, else (None, why not: ``"missing"``, unreadable, other settings, too
+    few rows). None for either expectation skips that check."""
+    if not path.is_file():
+        return None, "missing"
+    try:
+        df = read_table(path)
+    except CorruptFileError as err:
+        return None, str(err)
+    found = str(df[HASH_COLUMN].iloc[0]) if HASH_COLUMN in df.columns and len(df) else None
+    if settings_hash is not None and found != settings_hash:
+        return None, (f"computed with other settings (hash {str(found)[:12]}, expected "
+                      f"{settings_hash[:12]})")
+    if episodes is not None and len(df) != episodes:
+        return None, f"has {len(df)} of {episodes} episodes"
+    return df, None
+
+
+def ensure_table(path: Path, settings_hash_: str, episodes: int,
+                 compute: Callable[[], pd.DataFrame]) -> pd.DataFrame:
+    """The table at ``path`` if it is current (:func:`check_table`), else
+    ``compute()`` written there with its hash; a warning says why an existing one is redone."""
+    df, problem = check_table(path, settings_hash_, episodes)
+    if df is not None:
+        return df
+    if problem != "missing":
+        warnings.warn(f"recomputing {path}: {problem}", stacklevel=2)
+    write_table(compute(), path, settings_hash_)
+    return read_table(path)
+
+
+def tables_current(folder: Path, tables: dict[str, str], episodes: int) -> bool:
+    """Whether every table ``name → hash`` under ``folder`` is current."""
+    return all(check_table(folder / name, h, episodes)[0] is not None
+               for name, h in tables.items())

@@ -26,12 +26,17 @@ evaluation episode. Each cell is mean ± std over seeds of the per-seed means. T
 compares each agent with the random walk of its own mean length and with the frontier
 explorer of that length, on the same episodes (bootstrap 95 % CI over seeds × episodes,
 :mod:`.stats`).
+
+Only what agrees with the folder's records is reported (:mod:`.inventory`): a run or baseline
+folder finished with other settings than the invocations planned, and a table that is
+missing, unreadable, of other settings or short of episodes, are left out and listed first in
+``report.md`` under "Left out of this report" (and on stderr), each with what to do.
 """
 
 from __future__ import annotations
 
 import argparse
-import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +54,8 @@ from sb3_essgg.experiments.curve import (  # noqa: E402
     ordered_splits,
     plot_learning_curves,
 )
-from sb3_essgg.experiments.episodes import curve, read_table, write_table  # noqa: E402
+from sb3_essgg.experiments.episodes import curve, write_table  # noqa: E402
+from sb3_essgg.experiments.inventory import Inventory, inventory  # noqa: E402
 from sb3_essgg.experiments.plots import (  # noqa: E402
     finish_step_axes,
     mean_band,
@@ -70,14 +76,11 @@ BASELINE_LABELS = {"random_eq": "random walk, same length", "frontier_eq": "fron
                    "oracle": "oracle expert"}
 
 
-def _runs(out: Path) -> list[dict[str, Any]]:
-    return [json.loads(p.read_text()) for p in sorted((out / "runs").glob("*/result.json"))]
-
-
-def collect(out: Path) -> tuple[pd.DataFrame, dict, dict]:
-    """Every finished table of ``out``, read once: (per-seed means table, {(who, split, rule,
-    for_agent): per-seed recall arrays}, {(split, rule): {label: [(episodes, K + 1) recall
-    after k steps, one per seed]}} of the evaluation tables)."""
+def collect(out: Path, inv: Inventory) -> tuple[pd.DataFrame, dict, dict]:
+    """Every current table of ``out`` (``inv``: :func:`~.inventory.inventory`), read once:
+    (per-seed means table, {(who, split, rule, for_agent): per-seed recall arrays},
+    {(split, rule): {label: [(episodes, K + 1) recall after k steps, one per seed]}} of the
+    evaluation tables)."""
     rows, recalls, curves = [], {}, {}
 
     def add(who: str, split: str, rule: str, seed: int, df: pd.DataFrame, agent: str,
@@ -90,24 +93,21 @@ def collect(out: Path) -> tuple[pd.DataFrame, dict, dict]:
                      "visibility_update": rule, "seed": seed, "episodes": len(df), **m})
         recalls.setdefault((who, split, rule, agent), []).append(df["node_recall"].to_numpy())
 
-    for res in _runs(out):
+    for res in inv.runs:
         spec = res["spec"]
         run_dir = out / "runs" / res["run"]
         agent, rule, seed = spec["agent"], spec["visibility_update"], spec["seed"]
         window = spec["eval"]["train_window"]
         log = train_log(run_dir).tail(window)
         add(agent, "train (training episodes)", rule, seed, log, agent, "agent")
-        for path in sorted((run_dir / "eval").glob("*.csv")):
-            split, who = path.stem.split("_", 1)
-            name = agent if who == "agent" else f"{who}@{agent}"
-            add(name, split, rule, seed, read_table(path), agent,
+        for name, df in inv.tables[run_dir / "eval"].items():
+            split, who = name[:-4].split("_", 1)
+            add(agent if who == "agent" else f"{who}@{agent}", split, rule, seed, df, agent,
                 "agent" if who == "agent" else who)
-    for done in sorted((out / "baselines").glob("*/done.json")):
-        spec = json.loads(done.read_text())
-        for path in sorted(done.parent.glob("*.csv")):
-            split, who = path.stem.split("_", 1)
-            add(who, split, spec["visibility_update"], spec["seed"], read_table(path), "",
-                who)
+    for rec in inv.baselines:
+        for name, df in inv.tables[out / "baselines" / rec["run"]].items():
+            split, who = name[:-4].split("_", 1)
+            add(who, split, rec["visibility_update"], rec["seed"], df, "", who)
     return pd.DataFrame(rows), recalls, curves
 
 
@@ -197,8 +197,10 @@ def _chosen_lines(learning: pd.DataFrame, max_steps: float | None) -> list[str]:
 
 def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
              learning: pd.DataFrame | None = None, trajectories: list[str] = (),
-             select_max_steps: float | None = None) -> str:
+             select_max_steps: float | None = None, problems: list[str] = ()) -> str:
     lines = ["# Ablation report", ""]
+    if problems:  # first, so that nobody reads the tables without knowing what is missing
+        lines += ["## Left out of this report", ""] + [f"- {p}" for p in problems] + [""]
     groups = sorted(tab.groupby(["split", "visibility_update"], sort=False),
                     key=lambda g: (_split_order(g[0][0]), g[0][1]))
     for (split, rule), part in groups:
@@ -236,11 +238,13 @@ def plot_recall_after_k(curves: dict, report: Path) -> list[str]:
             for (split, rule), by_label in curves.items()]
 
 
-def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
-    """Training curves per rule: Node Recall and length per episode (rolling mean over
-    ``smooth`` episodes), mean ± SE across seeds, against env steps."""
+def plot_training(out: Path, report: Path, runs: list[dict[str, Any]], smooth: int = 100
+                  ) -> list[str]:
+    """Training curves per rule of ``runs`` (their ``result.json``): Node Recall and length
+    per episode (rolling mean over ``smooth`` episodes), mean ± SE across seeds, against env
+    steps."""
     by_rule: dict[str, dict[str, list[pd.DataFrame]]] = {}
-    for res in _runs(out):
+    for res in runs:
         log = train_log(out / "runs" / res["run"])
         by_rule.setdefault(res["spec"]["visibility_update"], {}).setdefault(
             res["spec"]["agent"], []).append(log)
@@ -265,12 +269,12 @@ def plot_training(out: Path, report: Path, smooth: int = 100) -> list[str]:
     return names
 
 
-def plot_entropy(out: Path, report: Path) -> list[str]:
-    """Policy entropy during training, read from each run's TensorBoard logs."""
+def plot_entropy(out: Path, report: Path, runs: list[dict[str, Any]]) -> list[str]:
+    """Policy entropy during training, read from the TensorBoard logs of ``runs``."""
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
     series: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
-    for res in _runs(out):
+    for res in runs:
         for events in sorted((out / "runs" / res["run"] / "tb").rglob("events.out.tfevents.*")):
             acc = EventAccumulator(str(events.parent))
             acc.Reload()
@@ -318,23 +322,28 @@ def write_report(out: Path, select_max_steps: float | None = None) -> Path:
     may choose (None: any)."""
     out = Path(out)
     report = out / "report"
-    per_seed, recalls, curves = collect(out)
+    inv = inventory(out)
+    for problem in inv.problems:
+        print(f"warning: {problem}", file=sys.stderr)
+    per_seed, recalls, curves = collect(out, inv)
     if per_seed.empty:
-        raise FileNotFoundError(f"{out}: no finished run or baseline to report")
+        raise FileNotFoundError(f"{out}: no finished run or baseline to report"
+                                + "".join(f"\n  {p}" for p in inv.problems))
     write_table(per_seed, report / "results.csv")
     tab, verd = tables(per_seed), verdicts(per_seed, recalls)
     if len(verd):
         with atomic_open(report / "verdicts.csv", "w", newline="") as fh:
             verd.to_csv(fh, index=False)
-    runs = _runs(out)
+    runs = inv.runs
     learning = collect_curves(out, runs)
-    figures = plot_recall_after_k(curves, report) + plot_training(out, report) \
-        + plot_entropy(out, report)
+    figures = plot_recall_after_k(curves, report) + plot_training(out, report, runs) \
+        + plot_entropy(out, report, runs)
     if not learning.empty:
         figures += plot_learning_curves(learning, report)
         write_table(learning, report / "learning_curves.csv")
     atomic_write_text(report / "report.md", markdown(
-        tab, verd, figures, learning, copy_trajectories(out, report, runs), select_max_steps))
+        tab, verd, figures, learning, copy_trajectories(out, report, runs), select_max_steps,
+        inv.problems))
     print(f"wrote {report / 'report.md'}")
     return report / "report.md"
 

@@ -1,5 +1,6 @@
 """One run of an experiment: train an agent through the zoo, then evaluate it and its
-equal-length baselines on the same episodes; and the shared no-learning baselines.
+equal-length baselines on the same episodes (the shared no-learning baselines:
+:mod:`.baselines`; the run's spec and identity: :mod:`.specs`).
 
 A run's folder (``OUT/runs/<run_id>/``)::
 
@@ -12,12 +13,17 @@ A run's folder (``OUT/runs/<run_id>/``)::
     eval/<split>_<who>.csv     per-episode tables (sb3_essgg.experiments.episodes)
     curve.csv          with ``eval.curve_episodes`` > 0: every checkpoint evaluated
                        (sb3_essgg.experiments.curve)
-    result.json        written last: the run is finished
+    settings.json      the training settings and their hash, written before training starts
+    result.json        written last: the run is finished (settings, hash, its tables' hashes)
 
-Resume: a run with ``result.json`` is skipped. Otherwise training continues from the newest
-checkpoint (the zoo's ``--save-freq`` files or a segment's final model) for the remaining
-steps, as a new zoo experiment (``-i CHECKPOINT``); the env and RNG restart from ``seed`` plus
-the segment number. Evaluation tables that exist are not recomputed.
+Resume: a run whose ``result.json`` has this spec's hash and whose tables are all current is
+skipped. A run folder trained with other settings is refused
+(:class:`~.specs.RunSettingsError`: the folder and the differing settings). Otherwise
+training continues from the newest checkpoint (the zoo's ``--save-freq`` files or a
+segment's final model) for the remaining steps, as a new zoo experiment (``-i CHECKPOINT``);
+the env and RNG restart from ``seed`` plus the segment number. Evaluation tables that are
+current are kept; missing, unreadable, stale or short ones are recomputed (with a warning
+saying why).
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ import json
 import re
 import zipfile
 from collections.abc import Callable
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -37,62 +43,24 @@ import pandas as pd
 
 from sb3_essgg import ENV_ID
 from sb3_essgg.experiments.agents import agent_spec
-from sb3_essgg.experiments.curve import CURVE_COLUMNS
-from sb3_essgg.experiments.episodes import play, read_table, write_table
-from sb3_essgg.io import atomic_write_json, atomic_write_text
+from sb3_essgg.experiments.curve import CURVE_COLUMNS, read_curve
+from sb3_essgg.experiments.episodes import (
+    HASH_COLUMN,
+    ensure_table,
+    play,
+    tables_current,
+    write_table,
+)
+from sb3_essgg.experiments.identity import differences, settings_hash
+from sb3_essgg.experiments.specs import (
+    EvalConfig,
+    RunSettingsError,
+    RunSpec,
+    curve_hash,
+    table_hash,
+)
+from sb3_essgg.io import atomic_write_json, atomic_write_text, read_file, read_json
 from sb3_essgg.metrics import mean_and_ci
-from sb3_essgg.zoo.blocks import MONITOR_KWARGS
-
-
-@dataclass(frozen=True)
-class EvalConfig:
-    """How runs and baselines are evaluated (thesis 7.2: 100 macro-episodes on FloorPlan13–15,
-    stochastic policy)."""
-
-    episodes: int = 100
-    max_steps: int = 40
-    splits: tuple[str, ...] = ("train", "test")
-    deterministic: bool = False
-    train_window: int = 200  # training episodes averaged for the train table (thesis)
-    # "cycle": each kitchen once per round (100 macro-episodes); the same for every agent and
-    # baseline, so that one seed gives them all the same episodes.
-    scene_sampling: str = "cycle"
-    plots: int = 2  # top-down trajectory PNGs of the first episodes of each agent and split
-    # > 0: every checkpoint is also evaluated with this many episodes per split (learning
-    # curve, sb3_essgg.experiments.curve)
-    curve_episodes: int = 0
-
-
-@dataclass(frozen=True)
-class RunSpec:
-    """One training run: agent × seed × visibility rule (× warm start)."""
-
-    agent: str
-    seed: int
-    visibility_update: str
-    timesteps: int
-    vision: str = "cached"
-    overrides: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
-    warm_start: str | None = None
-    save_freq: int = 10_000
-    eval: EvalConfig = EvalConfig()
-
-    @property
-    def run_id(self) -> str:
-        tag = "-im" if self.warm_start else ""
-        return f"{self.agent}-{self.visibility_update}{tag}-s{self.seed}"
-
-    def block_overrides(self) -> dict[str, Any]:
-        """The overrides given to :func:`~sb3_essgg.experiments.agents.agent_hyperparams`."""
-        over: dict[str, Any] = json.loads(json.dumps(self.overrides))  # deep copy
-        env = over.setdefault("env_kwargs", {})
-        env["visibility_update"] = self.visibility_update
-        over["monitor_kwargs"] = MONITOR_KWARGS  # the thesis block has it; a tuple for Monitor
-        if self.warm_start:
-            pk = over.setdefault("policy_kwargs", {})
-            pk.setdefault("features_extractor_kwargs", {})["pretrained_encoder"] = \
-                self.warm_start
-        return over
 
 
 # -- training -----------------------------------------------------------------------------------
@@ -134,7 +102,30 @@ def latest_checkpoint(run_dir: Path) -> tuple[Path | None, int]:
 
 def _read_progress(run_dir: Path) -> dict[str, Any]:
     path = run_dir / "progress.json"
-    return json.loads(path.read_text()) if path.is_file() else {"segments": []}
+    if not path.is_file():
+        return {"segments": []}
+    return read_json(path, "training progress record",
+                     f"it lists the run's training segments: delete the run folder "
+                     f"{str(run_dir)!r} to retrain the run from scratch")
+
+
+def trained_conflict(spec: RunSpec, run_dir: Path) -> str | None:
+    """Why ``run_dir`` cannot be continued or reused as ``spec`` (training there used other
+    settings, or predates recorded settings), or None."""
+    path = run_dir / "settings.json"
+    if path.is_file():
+        old = read_json(path, "run settings record",
+                        f"delete the run folder {str(run_dir)!r} to retrain the run")
+        new = spec.train_settings()
+        if old.get("hash") == settings_hash(new):
+            return None
+        return (f"run folder {str(run_dir)!r} was trained with other settings (hash "
+                f"{str(old.get('hash'))[:12]}, this invocation {settings_hash(new)[:12]}: "
+                f"{differences(old.get('settings'), new)})")
+    if (run_dir / "progress.json").is_file():
+        return (f"run folder {str(run_dir)!r} holds training whose settings were not "
+                "recorded (written by an earlier sb3_essgg)")
+    return None
 
 
 def _conf_text(spec: RunSpec) -> str:
@@ -151,6 +142,10 @@ def train(spec: RunSpec, run_dir: Path, progress_bar: bool = False) -> int:
 
     conf = run_dir / "conf.py"
     atomic_write_text(conf, _conf_text(spec))
+    if not (run_dir / "settings.json").is_file():  # before any step: resume checks against it
+        new = spec.train_settings()
+        atomic_write_json(run_dir / "settings.json", {"settings": new,
+                                                      "hash": settings_hash(new)})
     ckpt, done = latest_checkpoint(run_dir)
     if done >= spec.timesteps:
         return done
@@ -189,7 +184,9 @@ def train_log(run_dir: Path) -> pd.DataFrame:
     with several envs: the episodes still running are not counted)."""
     frames = []
     for seg in _read_progress(run_dir)["segments"]:
-        parts = [pd.read_csv(path, skiprows=1)
+        parts = [read_file(path, lambda p: pd.read_csv(p, skiprows=1), "Monitor CSV",
+                           f"training episodes are lost: delete the run folder "
+                           f"{str(run_dir)!r} to retrain the run")
                  for path in sorted((run_dir / seg["experiment"]).glob("*.monitor.csv"))]
         if not parts:
             continue
@@ -247,7 +244,7 @@ def _play_model(spec: RunSpec, model: Any, config: dict[str, Any], split: str, e
         env.close()
 
 
-def _play_baseline(make_agent: Callable[[gym.Env], Any], split: str, ev: EvalConfig,
+def play_baseline(make_agent: Callable[[gym.Env], Any], split: str, ev: EvalConfig,
                    visibility_update: str, seed: int, episodes: int) -> pd.DataFrame:
     """The episode table of a no-learning agent ``make_agent(env)`` on ``split``."""
     env = _baseline_env(split, ev, visibility_update)
@@ -257,33 +254,37 @@ def _play_baseline(make_agent: Callable[[gym.Env], Any], split: str, ev: EvalCon
         env.close()
 
 
-def evaluate(spec: RunSpec, run_dir: Path) -> dict[str, Any]:
+def evaluate(spec: RunSpec, run_dir: Path, trained: str
+             ) -> tuple[dict[str, Any], dict[str, str]]:
     """Evaluate the trained agent on each split and its equal-length baselines on the same
-    episodes; tables under ``eval/``. Returns {split: {who: mean node recall, …}}."""
+    episodes; tables under ``eval/``, computed unless current for the training hash
+    ``trained``. Returns ({split: {who: mean node recall, …}}, {table file: its hash})."""
     ev = spec.eval
     ckpt, _ = latest_checkpoint(run_dir)
     if ckpt is None:
         raise FileNotFoundError(f"run {spec.run_id}: no checkpoint to evaluate")
     model, config = _load_model(spec, ckpt)
     summary: dict[str, Any] = {}
+    hashes: dict[str, str] = {}
     for split in ev.splits:
         path = run_dir / "eval" / f"{split}_agent.csv"
-        if not path.is_file():
-            write_table(_play_model(spec, model, config, split, ev.episodes,
-                                    plot_dir=run_dir / "eval" / f"{split}_agent",
-                                    plots=ev.plots), path)
-        agent_df = read_table(path)
+        hashes[path.name] = table_hash(trained, split, "agent", ev, ev.deterministic)
+        agent_df = ensure_table(path, hashes[path.name], ev.episodes, lambda s=split: _play_model(
+            spec, model, config, s, ev.episodes, plot_dir=run_dir / "eval" / f"{s}_agent",
+            plots=ev.plots))
         summary[split] = {"agent": float(agent_df["node_recall"].mean()),
                           "agent_steps": float(agent_df["steps"].mean())}
         for who, baseline in equal_length_baselines(agent_df["steps"].mean(), spec.seed,
                                                     ev.max_steps).items():
             bpath = run_dir / "eval" / f"{split}_{who}.csv"
-            if not bpath.is_file():
-                write_table(_play_baseline(lambda _, b=baseline: b, split, ev,
-                                           spec.visibility_update, spec.seed, ev.episodes),
-                            bpath)
-            summary[split][who] = float(read_table(bpath)["node_recall"].mean())
-    return summary
+            # They depend on the agent's mean length, hence on its table's settings.
+            hashes[bpath.name] = table_hash(trained, split, who, ev, ev.deterministic)
+            df = ensure_table(bpath, hashes[bpath.name], ev.episodes,
+                              lambda s=split, b=baseline: play_baseline(
+                                  lambda _: b, s, ev, spec.visibility_update, spec.seed,
+                                  ev.episodes))
+            summary[split][who] = float(df["node_recall"].mean())
+    return summary, hashes
 
 
 def _mean_ci(values: pd.Series) -> tuple[float, float]:
@@ -291,15 +292,19 @@ def _mean_ci(values: pd.Series) -> tuple[float, float]:
     return float(mean[0]), float(half[0])
 
 
-def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
+def evaluate_curve(spec: RunSpec, run_dir: Path, trained: str) -> pd.DataFrame:
     """Evaluate every checkpoint of ``run_dir`` for the learning curve (the protocol and
     ``curve.csv``: :mod:`sb3_essgg.experiments.curve`); returns the rows of ``curve.csv`` in
-    env-step order. An empty frame when ``curve_episodes`` is 0."""
+    env-step order. An empty frame when ``curve_episodes`` is 0. Rows of other settings than
+    the training hash ``trained`` and this evaluation config are dropped and recomputed."""
     ev = spec.eval
     if ev.curve_episodes <= 0:
         return pd.DataFrame(columns=CURVE_COLUMNS)
     path = run_dir / "curve.csv"
-    rows = pd.read_csv(path).to_dict("records") if path.is_file() else []
+    columns = [*CURVE_COLUMNS, HASH_COLUMN]
+    current = curve_hash(spec, trained)
+    rows = [r for r in read_curve(path).to_dict("records")
+            if r.get(HASH_COLUMN) == current] if path.is_file() else []
     done = {(int(r["env_steps"]), str(r["split"])) for r in rows}
     for steps, ckpt in checkpoints(run_dir):
         todo = [s for s in ev.splits if (steps, s) not in done]
@@ -310,30 +315,45 @@ def evaluate_curve(spec: RunSpec, run_dir: Path) -> pd.DataFrame:
             agent = _play_model(spec, model, config, split, ev.curve_episodes)
             walk = equal_length_baselines(agent["steps"].mean(), spec.seed,
                                           ev.max_steps)["random_eq"]
-            rand = _play_baseline(lambda _, w=walk: w, split, ev, spec.visibility_update,
+            rand = play_baseline(lambda _, w=walk: w, split, ev, spec.visibility_update,
                                   spec.seed, ev.curve_episodes)
             recall, recall_ci = _mean_ci(agent["node_recall"])
             walk_recall, walk_ci = _mean_ci(rand["node_recall"])
             rows.append({"env_steps": steps, "split": split, "node_recall": recall,
                          "node_recall_ci95": recall_ci, "steps": float(agent["steps"].mean()),
-                         "random_eq": walk_recall, "random_eq_ci95": walk_ci})
-            write_table(pd.DataFrame(rows, columns=CURVE_COLUMNS), path)  # resumable per row
-    df = pd.DataFrame(rows, columns=CURVE_COLUMNS)
+                         "random_eq": walk_recall, "random_eq_ci95": walk_ci,
+                         HASH_COLUMN: current})
+            write_table(pd.DataFrame(rows, columns=columns), path)  # resumable per row
+    df = pd.DataFrame(rows, columns=columns)
     return df.sort_values(["env_steps", "split"], kind="stable").reset_index(drop=True)
 
 
 def execute(spec: RunSpec, out: Path, progress_bar: bool = False) -> dict[str, Any]:
-    """Train and evaluate one run unless ``result.json`` says it is finished."""
+    """Train and evaluate one run unless ``result.json`` says it is finished with this spec's
+    settings and its tables are current; :class:`RunSettingsError` if the run folder was
+    trained with other settings."""
     run_dir = out / "runs" / spec.run_id
+    conflict = trained_conflict(spec, run_dir)
+    if conflict:
+        raise RunSettingsError(f"{conflict}; use a fresh --out, or --replace to move the old "
+                               "run folder aside")
+    settings = spec.settings()
+    run_hash, trained = settings_hash(settings), settings_hash(settings["train"])
     result_path = run_dir / "result.json"
     if result_path.is_file():
-        return {"run": spec.run_id, "status": "skipped"}
+        old = read_json(result_path, "run record",
+                        "delete it and rerun to re-evaluate the run (training is kept)")
+        if old.get("hash") == run_hash and tables_current(run_dir / "eval",
+                                                          old.get("tables", {}),
+                                                          spec.eval.episodes):
+            return {"run": spec.run_id, "status": "skipped"}
     run_dir.mkdir(parents=True, exist_ok=True)
     steps = train(spec, run_dir, progress_bar)
-    summary = evaluate(spec, run_dir)
-    summary["curve_points"] = len(evaluate_curve(spec, run_dir))
+    summary, tables = evaluate(spec, run_dir, trained)
+    summary["curve_points"] = len(evaluate_curve(spec, run_dir, trained))
     result = {"run": spec.run_id, "status": "done", "steps": steps, "spec": _spec_dict(spec),
-              "summary": summary}
+              "summary": summary, "settings": settings, "hash": run_hash, "tables": tables,
+              "curve": curve_hash(spec, trained) if spec.eval.curve_episodes > 0 else None}
     atomic_write_json(result_path, result)
     return result
 
@@ -342,41 +362,3 @@ def _spec_dict(spec: RunSpec) -> dict[str, Any]:
     d = asdict(spec)
     d["run_id"] = spec.run_id
     return d
-
-
-# -- shared baselines ---------------------------------------------------------------------------
-@dataclass(frozen=True)
-class BaselineSpec:
-    """The no-learning references of one (visibility rule, seed): never-stopping random walk,
-    spin-then-walk and the oracle expert, on every evaluation split."""
-
-    seed: int
-    visibility_update: str
-    eval: EvalConfig = EvalConfig()
-
-    @property
-    def run_id(self) -> str:
-        return f"baselines-{self.visibility_update}-s{self.seed}"
-
-
-def execute_baselines(spec: BaselineSpec, out: Path) -> dict[str, Any]:
-    """Play the shared baselines (tables under ``OUT/baselines/<run_id>/``) unless done."""
-    from sb3_essgg.agents.random_walk import RandomWalkAgent, SpinThenRandomWalkAgent
-    from sb3_essgg.expert import ExpertAgent
-
-    folder = out / "baselines" / spec.run_id
-    if (folder / "done.json").is_file():
-        return {"run": spec.run_id, "status": "skipped"}
-    ev = spec.eval
-    makers = {"random40": lambda _: RandomWalkAgent(stop_prob=0.0, seed=spec.seed),
-              "spin": lambda _: SpinThenRandomWalkAgent(seed=spec.seed),
-              "oracle": lambda env: ExpertAgent(env, seed=spec.seed)}  # it reads the env
-    for split in ev.splits:
-        for who, make in makers.items():
-            path = folder / f"{split}_{who}.csv"
-            if path.is_file():
-                continue
-            write_table(_play_baseline(make, split, ev, spec.visibility_update, spec.seed,
-                                       ev.episodes), path)
-    atomic_write_json(folder / "done.json", {"run": spec.run_id, **asdict(spec)})
-    return {"run": spec.run_id, "status": "done"}

@@ -1,0 +1,108 @@
+"""What one run of an experiment is, and its identity: the run's spec, its evaluation config,
+and the hashes of its settings and of its tables (:mod:`.identity`).
+
+The training settings (:meth:`RunSpec.train_settings`) are the agent's resolved zoo block, the
+timesteps, the seed, the warm-start encoder's sha256 and the scene data fingerprint; the run's
+settings add the evaluation config. Each evaluation table has its own hash
+(:func:`table_hash`: the training hash, split, who, episodes, max_steps, scene sampling,
+deterministic), and so have the learning-curve rows (:func:`curve_hash`).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass, field, replace
+from typing import Any
+
+from sb3_essgg.experiments.agents import agent_hyperparams, agent_spec
+from sb3_essgg.experiments.identity import (
+    as_plain,
+    file_sha256,
+    scene_data_fingerprint,
+    settings_hash,
+)
+from sb3_essgg.zoo.blocks import MONITOR_KWARGS
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """How runs and baselines are evaluated (thesis 7.2: 100 macro-episodes on FloorPlan13–15,
+    stochastic policy)."""
+
+    episodes: int = 100
+    max_steps: int = 40
+    splits: tuple[str, ...] = ("train", "test")
+    deterministic: bool = False
+    train_window: int = 200  # training episodes averaged for the train table (thesis)
+    # "cycle": each kitchen once per round (100 macro-episodes); the same for every agent and
+    # baseline, so that one seed gives them all the same episodes.
+    scene_sampling: str = "cycle"
+    plots: int = 2  # top-down trajectory PNGs of the first episodes of each agent and split
+    # > 0: every checkpoint is also evaluated with this many episodes per split (learning
+    # curve, sb3_essgg.experiments.curve)
+    curve_episodes: int = 0
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """One training run: agent × seed × visibility rule (× warm start)."""
+
+    agent: str
+    seed: int
+    visibility_update: str
+    timesteps: int
+    vision: str = "cached"
+    overrides: dict[str, Any] = field(default_factory=dict, hash=False, compare=False)
+    warm_start: str | None = None
+    save_freq: int = 10_000
+    eval: EvalConfig = EvalConfig()
+
+    @property
+    def run_id(self) -> str:
+        tag = "-im" if self.warm_start else ""
+        return f"{self.agent}-{self.visibility_update}{tag}-s{self.seed}"
+
+    def block_overrides(self) -> dict[str, Any]:
+        """The overrides given to :func:`~sb3_essgg.experiments.agents.agent_hyperparams`."""
+        over: dict[str, Any] = json.loads(json.dumps(self.overrides))  # deep copy
+        env = over.setdefault("env_kwargs", {})
+        env["visibility_update"] = self.visibility_update
+        over["monitor_kwargs"] = MONITOR_KWARGS  # the thesis block has it; a tuple for Monitor
+        if self.warm_start:
+            pk = over.setdefault("policy_kwargs", {})
+            pk.setdefault("features_extractor_kwargs", {})["pretrained_encoder"] = \
+                self.warm_start
+        return over
+
+    def train_settings(self) -> dict[str, Any]:
+        """What the trained model depends on (hashed into the run's identity)."""
+        return as_plain({
+            "agent": self.agent, "algo": agent_spec(self.agent).algo,
+            "hyperparams": agent_hyperparams(self.agent, self.vision, self.block_overrides()),
+            "timesteps": self.timesteps, "seed": self.seed,
+            "warm_start_sha256": file_sha256(self.warm_start) if self.warm_start else None,
+            "scene_data": scene_data_fingerprint()})
+
+    def settings(self) -> dict[str, Any]:
+        """The training settings and the evaluation config: what ``result.json`` holds."""
+        return {"train": self.train_settings(), "eval": as_plain(asdict(self.eval))}
+
+
+class RunSettingsError(ValueError):
+    """A run folder that holds training with other settings than the run asked for."""
+
+
+def table_hash(owner: str, split: str, who: str, ev: EvalConfig, deterministic: bool) -> str:
+    """The identity of one evaluation table: what it was played from (``owner``: the training
+    hash, or the shared baselines' hash) and how."""
+    return settings_hash({"owner": owner, "split": split, "who": who, "episodes": ev.episodes,
+                          "max_steps": ev.max_steps, "scene_sampling": ev.scene_sampling,
+                          "deterministic": deterministic})
+
+
+def curve_hash(spec: RunSpec, trained: str) -> str:
+    """The identity of the run's ``curve.csv`` rows (the training hash ``trained``, the curve
+    episodes and the evaluation settings)."""
+    ev = spec.eval
+    return table_hash(trained, "all", "curve", replace(ev, episodes=ev.curve_episodes),
+                      ev.deterministic)

@@ -1,0 +1,247 @@
+"""Run identity of the ablation runner: what a rerun reuses, recomputes or refuses, and the
+errors of bad presets and corrupt bookkeeping files.
+
+Training is replaced by a stand-in zoo (``train_main`` writes a model zip holding only its step
+count and a Monitor CSV) and the trained agent by a random walk; the runner's own bookkeeping
+(run list, settings records, resume, evaluation tables, baselines, report) runs for real on
+the smoke preset's 10-step episodes.
+"""
+
+from __future__ import annotations
+
+import json
+import zipfile
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from sb3_essgg.agents.random_walk import RandomWalkAgent
+from sb3_essgg.experiments import ablation, runs
+from sb3_essgg.experiments.episodes import read_table
+from sb3_essgg.experiments.identity import differences, settings_hash
+from sb3_essgg.experiments.inventory import inventory
+from sb3_essgg.experiments.invocations import read_invocations
+from sb3_essgg.experiments.report import write_report
+from sb3_essgg.experiments.schema import PresetError
+from sb3_essgg.io import CorruptFileError
+
+RUN = "a2c_lstm-every_step-s0"
+ONE = ["--agents", "a2c_lstm", "--no-report"]
+
+
+def _fake_train_main(argv: list[str]) -> None:
+    """The zoo's training, minus the training: the next experiment folder with a final model
+    zip of ``-n`` steps and a Monitor CSV of 10-step episodes."""
+    opt = dict(zip(argv[::2], argv[1::2], strict=False))
+    logs, steps = Path(opt["-f"]) / opt["--algo"], int(opt["-n"])
+    k = 1 + max((int(p.name.rsplit("_", 1)[1]) for p in logs.glob("ESSGG-v0_*")), default=0)
+    exp = logs / f"ESSGG-v0_{k}"
+    exp.mkdir(parents=True)
+    with zipfile.ZipFile(exp / "ESSGG-v0.zip", "w") as zf:
+        zf.writestr("data", json.dumps({"num_timesteps": steps}))
+    rows = "".join(f"1.0,10,{i},0.5,0.4,10,2.0,0.9\n" for i in range(steps // 10))
+    (exp / "0.monitor.csv").write_text(
+        '#{"t_start": 0}\nr,l,t,node_recall,edge_recall,steps,path_length,move_success_rate\n'
+        + rows)
+
+
+@pytest.fixture
+def no_training(monkeypatch):
+    """Training and the trained policy replaced; everything the runner records stays real."""
+    import sb3_essgg.zoo.cli
+
+    monkeypatch.setattr(sb3_essgg.zoo.cli, "train_main", _fake_train_main)
+    monkeypatch.setattr(runs, "_load_model", lambda spec, ckpt: (RandomWalkAgent(
+        stop_prob=0.2, seed=spec.seed), {}))
+    monkeypatch.setattr(runs, "_play_model", lambda spec, model, config, split, episodes, **_:
+                        runs.play_baseline(lambda _: model, split, spec.eval,
+                                           spec.visibility_update, spec.seed, episodes))
+
+
+@pytest.fixture
+def preset(tmp_path) -> Path:
+    """The smoke preset with 2 evaluation episodes (the oracle's plays dominate the time)."""
+    smoke = ablation.load_preset("smoke")
+    smoke["eval"].update(episodes=2, curve_episodes=1)
+    path = tmp_path / "smoke2.yml"
+    path.write_text(json.dumps(smoke))  # JSON is YAML
+    return path
+
+
+def _main(out: Path, preset: Path, *extra: str) -> list[dict]:
+    return ablation.main(["--preset", str(preset), *ONE, "--out", str(out), *extra])
+
+
+def _status(results: list[dict]) -> dict[str, str]:
+    return {r["run"]: r["status"] for r in results}
+
+
+def test_settings_hash_is_canonical_and_differences_name_the_keys():
+    a = {"timesteps": 200, "hyperparams": {"n_steps": 8, "policy_kwargs": {"net": (32,)}}}
+    b = {"hyperparams": {"policy_kwargs": {"net": [32]}, "n_steps": 8}, "timesteps": 200}
+    assert settings_hash(a) == settings_hash(b)  # key order and tuple/list do not matter
+    c = {**b, "hyperparams": {**b["hyperparams"], "n_steps": 16}}
+    assert settings_hash(c) != settings_hash(a)
+    assert differences(a, c) == "hyperparams.n_steps: 8 → 16"
+    with pytest.raises(TypeError, match="has no stable JSON form"):
+        settings_hash({"x": object()})
+
+
+def test_rerun_with_other_timesteps_is_refused_then_replaced(tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    assert _status(_main(out, preset)) == {RUN: "done", "baselines-every_step-s0": "done"}
+    stamp = (out / "runs" / RUN / "result.json").stat().st_mtime_ns
+    assert set(_status(_main(out, preset)).values()) == {"skipped"}  # same settings: reused
+    with pytest.raises(SystemExit, match=rf"(?s)'{out}/runs/{RUN}' was trained with other "
+                                         r"settings .*timesteps: 200 → 400.*fresh --out, or "
+                                         r"--replace"):
+        _main(out, preset, "--timesteps", "400")
+    assert (out / "runs" / RUN / "result.json").stat().st_mtime_ns == stamp  # untouched
+    status = _status(_main(out, preset, "--timesteps", "400", "--replace"))
+    assert status == {RUN: "done", "baselines-every_step-s0": "skipped"}
+    moved = out / "replaced" / f"{RUN}-1"
+    assert json.loads((moved / "result.json").read_text())["steps"] == 200  # kept, not lost
+    assert json.loads((out / "runs" / RUN / "result.json").read_text())["steps"] == 400
+
+
+def test_short_corrupt_or_missing_tables_are_recomputed(tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    _main(out, preset)
+    short = out / "runs" / RUN / "eval" / "test_agent.csv"
+    read_table(short).head(1).to_csv(short, index=False)  # right hash, 1 of 2 episodes
+    corrupt = out / "runs" / RUN / "eval" / "train_agent.csv"
+    corrupt.write_bytes(b'episode,"scene\n\xff')
+    missing = out / "baselines" / "baselines-every_step-s0" / "test_oracle.csv"
+    missing.unlink()
+    with pytest.warns(UserWarning) as warned:
+        status = _status(_main(out, preset))
+    assert status == {RUN: "done", "baselines-every_step-s0": "done"}
+    messages = sorted(str(w.message) for w in warned if "recomputing" in str(w.message))
+    assert len(messages) == 2
+    assert messages[0].startswith(f"recomputing {short}: has 1 of 2 episodes")
+    assert messages[1].startswith(f"recomputing {corrupt}: episode table '{corrupt}' is "
+                                  "truncated or corrupt")
+    assert all(len(read_table(p)) == 2 for p in (short, corrupt, missing))
+    assert inventory(out).problems == []
+
+
+def test_other_evaluation_settings_recompute_the_tables_and_keep_the_training(
+        tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    _main(out, preset)
+    three = ablation.load_preset(str(preset))
+    three["eval"]["episodes"] = 3  # evaluation settings only: the training is reused
+    (tmp_path / "three.yml").write_text(json.dumps(three))
+    with pytest.warns(UserWarning, match="computed with other settings"):
+        status = _status(_main(out, tmp_path / "three.yml"))
+    assert status == {RUN: "done", "baselines-every_step-s0": "done"}
+    assert len(read_table(out / "runs" / RUN / "eval" / "test_agent.csv")) == 3
+    progress = json.loads((out / "runs" / RUN / "progress.json").read_text())
+    assert len(progress["segments"]) == 1  # not trained again
+
+
+def test_duplicate_seeds_and_agents_are_refused_before_anything_runs(tmp_path):
+    out = tmp_path / "out"
+    with pytest.raises(SystemExit, match=r"with --seeds: seeds: 0 given more than once; "
+                                         r"expected distinct integer seeds"):
+        ablation.main(["--preset", "smoke", "--seeds", "0", "0", "--workers", "2",
+                       "--out", str(out)])
+    assert not out.exists()
+    bad = tmp_path / "twice.yml"
+    bad.write_text("agents: [a2c_lstm, reinforce_lstm, a2c_lstm]\nseeds: [0]\ntimesteps: 10\n")
+    with pytest.raises(PresetError, match=rf"preset file '{bad}': agents: 'a2c_lstm' given "
+                                          "more than once"):
+        ablation.load_preset(str(bad))
+
+
+@pytest.mark.parametrize(("body", "message"), [
+    ("agents: a2c_lstm", r"agents: 'a2c_lstm' is a string; expected a list of agent names, "
+                         r"e.g. \[a2c_lstm\]"),
+    ("timesteps: 1e3", r"timesteps: '1e3' is a string \(YAML reads 1e3 as text: write the "
+                       r"digits, e.g. 1000\); expected an integer ≥ 1"),
+    ("timesteps: 1000.0", r"timesteps: 1000.0 is a float \(write 1000\)"),
+    ("timesteps: true", "timesteps: True is a boolean"),
+    ("seeds: [0, -1]", r"seeds\[1\]: -1; expected an integer ≥ 0"),
+    ("eval: {episodes: 0}", "eval.episodes: 0; expected an integer ≥ 1"),
+    ("eval: {splits: [train, val]}", r"eval.splits\[1\]: 'val'; expected one of \['all', "
+                                     r"'test', 'train'\]"),
+    ("eval: {episode: 3}", r"unknown keys \['eval.episode'\]; allowed: \['curve_episodes', "
+                           r"'deterministic', 'episodes'"),
+    ("eval: {deterministic: 1}", "eval.deterministic: 1 is an integer; expected true or false"),
+    ("agents: [ppo_gru]", r"agents\[0\]: unknown agent 'ppo_gru': expected one of"),
+    ("visibility_update: [sometimes]", r"visibility_update\[0\]: 'sometimes'; expected one of"),
+])
+def test_preset_schema_errors_name_the_key_and_what_was_expected(tmp_path, body, message):
+    base = {"agents": "agents: [a2c_lstm]", "seeds": "seeds: [0]", "timesteps": "timesteps: 10"}
+    base[body.split(":")[0]] = body
+    path = tmp_path / "p.yml"
+    path.write_text("\n".join(base.values()) + "\n")
+    with pytest.raises(PresetError, match=f"preset file '{path}': {message}"):
+        ablation.load_preset(str(path))
+
+
+def test_corrupt_run_records_name_the_file_and_the_fix(tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    _main(out, preset)
+    spec = next(r for r in ablation.plan(ablation.load_preset(str(preset)))[0]
+                if r.run_id == RUN)
+    run_dir = out / "runs" / RUN
+    (run_dir / "result.json").write_text('{"run": "a2c')
+    with pytest.raises(CorruptFileError, match=rf"run record '{run_dir}/result.json' is "
+                                               r"truncated or corrupt \(JSONDecodeError.*delete "
+                                               r"it and rerun"):
+        runs.execute(spec, out)
+    (run_dir / "result.json").unlink()
+    (run_dir / "progress.json").write_bytes(b"\xff\xfe{")
+    with pytest.raises(CorruptFileError, match=rf"training progress record '{run_dir}/"
+                                               r"progress.json' .*UnicodeDecodeError.*delete the "
+                                               "run folder"):
+        runs.execute(spec, out)
+
+
+def test_corrupt_or_missing_table_is_named_in_the_report(tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    _main(out, preset)
+    baselines = out / "baselines" / "baselines-every_step-s0"
+    (baselines / "test_oracle.csv").unlink()
+    (out / "runs" / RUN / "eval" / "train_agent.csv").write_bytes(b'episode,"scene\n\xff')
+    inv = inventory(out)
+    assert len(inv.problems) == 2
+    assert any(f"'{baselines}/test_oracle.csv' left out: missing" in p for p in inv.problems)
+    assert any("train_agent.csv' is truncated or corrupt" in p for p in inv.problems)
+    text = Path(write_report(out)).read_text()
+    assert "## Left out of this report" in text and "test_oracle.csv" in text
+    results = pd.read_csv(out / "report" / "results.csv")
+    assert results.query("who == 'oracle'")["split"].tolist() == ["train"]
+    assert results.query("who == 'a2c_lstm'")["split"].tolist() == [
+        "train (training episodes)", "test"]
+
+
+def test_report_leaves_out_a_run_finished_with_other_settings_than_planned(
+        tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    _main(out, preset)
+    record = out / "runs" / RUN / "result.json"
+    res = json.loads(record.read_text())
+    record.write_text(json.dumps({**res, "hash": "0" * 64}))
+    problems = inventory(out).problems
+    assert len(problems) == 1 and "finished with other settings (hash 000000000000)" in \
+        problems[0]
+    assert [r["run"] for r in inventory(out).runs] == []
+
+
+def test_each_invocation_appends_its_record(tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    _main(out, preset)
+    _main(out, preset, "--seeds", "3")
+    first, second = read_invocations(out)
+    assert first["argv"] == ["--preset", str(preset), *ONE, "--out", str(out)]
+    assert first["seeds"] == [0]
+    assert second["seeds"] == [3] and second["preset"]["seeds"] == [3]
+    assert set(second["plan"]) == {"a2c_lstm-every_step-s3", "baselines-every_step-s3"}
+    assert second["hash"] == settings_hash(second["plan"]) != first["hash"]
+    assert first["time"] <= second["time"] and first["preset_name"] == str(preset)
+    assert not (out / "preset.json").exists()
+    recorded = json.loads((out / "runs" / RUN / "result.json").read_text())["hash"]
+    assert first["plan"][RUN] == recorded
