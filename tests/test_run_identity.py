@@ -162,6 +162,8 @@ def test_duplicate_seeds_and_agents_are_refused_before_anything_runs(tmp_path):
                        r"digits, e.g. 1000\); expected an integer ≥ 1"),
     ("timesteps: 1000.0", r"timesteps: 1000.0 is a float \(write 1000\)"),
     ("timesteps: true", "timesteps: True is a boolean"),
+    ("timesteps: many", "timesteps: 'many' is a string; expected an integer ≥ 1"),
+    ("seeds: [0, [1]", "not valid YAML .*line 2"),
     ("seeds: [0, -1]", r"seeds\[1\]: -1; expected an integer ≥ 0"),
     ("eval: {episodes: 0}", "eval.episodes: 0; expected an integer ≥ 1"),
     ("eval: {splits: [train, val]}", r"eval.splits\[1\]: 'val'; expected one of \['all', "
@@ -177,7 +179,7 @@ def test_preset_schema_errors_name_the_key_and_what_was_expected(tmp_path, body,
     base[body.split(":")[0]] = body
     path = tmp_path / "p.yml"
     path.write_text("\n".join(base.values()) + "\n")
-    with pytest.raises(PresetError, match=f"preset file '{path}': {message}"):
+    with pytest.raises(PresetError, match=f"(?s)preset file '{path}'(: | is ){message}"):
         ablation.load_preset(str(path))
 
 

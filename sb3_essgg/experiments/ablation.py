@@ -60,14 +60,18 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
         if not shipped.is_file():
             names = sorted(p.name[:-4] for p in (resources.files("sb3_essgg.experiments")
                                                 / "presets").iterdir() if p.name.endswith(".yml"))
-            raise ValueError(f"unknown preset {name_or_path!r}: expected one of {names} or a "
-                             ".yml file")
+            raise PresetError(f"unknown preset {name_or_path!r}: expected one of {names} or a "
+                              ".yml file")
         text, where = shipped.read_text(), f"preset {name_or_path!r}"
     else:
         if not path.is_file():
-            raise FileNotFoundError(f"preset file {str(path)!r} does not exist")
+            raise PresetError(f"preset file {str(path)!r} does not exist")
         text, where = path.read_text(), f"preset file {str(path)!r}"
-    return validate_preset(yaml.safe_load(text), where)
+    try:
+        preset = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise PresetError(f"{where} is not valid YAML ({exc})") from exc
+    return validate_preset(preset, where)
 
 
 def plan(preset: dict[str, Any], warm_start: str | None = None
@@ -206,7 +210,9 @@ def refuse_conflicts(runs: list[RunSpec], out: Path, replace: bool) -> None:
                          "use a fresh --out, or --replace to move them to "
                          f"{str(out / 'replaced')!r} and train them again")
     for run, _ in conflicts:
-        n = 1 + sum(1 for _ in (out / "replaced").glob(f"{run.run_id}-*"))
+        n = 1
+        while (out / "replaced" / f"{run.run_id}-{n}").exists():
+            n += 1
         dest = out / "replaced" / f"{run.run_id}-{n}"
         dest.parent.mkdir(parents=True, exist_ok=True)
         (out / "runs" / run.run_id).rename(dest)
@@ -227,10 +233,11 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     if not os.access(args.out, os.W_OK):
         raise SystemExit(f"--out {str(args.out)!r} is not writable")
     runs, baselines = plan(preset, args.imitation_warm_start)
-    refuse_conflicts(runs, args.out, args.replace)
+    specs = shard([*baselines, *runs], args.shard)
+    # Only this shard's folders: shard jobs of one job array never move each other's.
+    refuse_conflicts([s for s in specs if isinstance(s, RunSpec)], args.out, args.replace)
     append_invocation(args.out, sys.argv[1:] if argv is None else argv, str(args.preset),
                       preset, [*baselines, *runs], args.shard)
-    specs = shard([*baselines, *runs], args.shard)
     results = run_all(specs, args.out, args.workers, args.backend, args.address)
     failed = [r for r in results if r["status"] == "failed"]
     for r in failed:

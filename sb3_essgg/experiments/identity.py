@@ -21,8 +21,9 @@ from typing import Any
 
 def _jsonable(obj: Any) -> Any:
     """A JSON stand-in for the values zoo blocks hold besides JSON types."""
-    if isinstance(obj, type) or callable(obj):  # e.g. features_extractor_class
-        return f"{obj.__module__}.{obj.__qualname__}"
+    name = getattr(obj, "__qualname__", None)
+    if name is not None and callable(obj):  # classes and functions, e.g. an extractor class
+        return f"{obj.__module__}.{name}"
     if isinstance(obj, Path):
         return str(obj)
     if hasattr(obj, "item"):  # numpy scalars

@@ -14,6 +14,7 @@ from typing import Any
 
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.experiments.agents import agent_spec
+from sb3_essgg.features.extractor import VISION_MODES
 from sb3_essgg.scenes import SPLITS
 
 Check = Callable[[Any, str], Any]
@@ -38,6 +39,14 @@ def _got(value: Any) -> str:
     return f"{value!r} is {kind}"
 
 
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
+
+
 def integer(minimum: int) -> Check:
     """An int ≥ ``minimum`` (not a bool, not a float such as 1000.0, not a string)."""
     def check(value: Any, key: str) -> int:
@@ -45,7 +54,7 @@ def integer(minimum: int) -> Check:
             hint = ""
             if isinstance(value, float) and value.is_integer():
                 hint = f" (write {int(value)})"
-            elif isinstance(value, str):
+            elif isinstance(value, str) and _is_number(value):
                 hint = " (YAML reads 1e3 as text: write the digits, e.g. 1000)"
             raise PresetError(f"{key}: {_got(value)}{hint}; expected an integer ≥ {minimum}")
         if value < minimum:
@@ -133,7 +142,7 @@ PRESET_FIELDS: dict[str, Field] = {
     "seeds": Field(distinct_list(integer(0), "integer seeds"), required=True),
     "timesteps": Field(integer(1), required=True, help="training env steps per run"),
     "visibility_update": Field(distinct_list(choice(VISIBILITY_MODES), "visibility rules")),
-    "vision": Field(choice(("cached", "none", "finetune"))),
+    "vision": Field(choice(VISION_MODES), help="the extractor's image stream"),
     "save_freq": Field(integer(1), help="checkpoint every this many steps"),
     "overrides": Field(mapping, help="nested dict merged into each agent's zoo block"),
     "eval": Field(table(EVAL_FIELDS)),
