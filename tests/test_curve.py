@@ -36,6 +36,18 @@ def test_collect_curves_tags_rows_with_their_run(tmp_path) -> None:
     assert collect_curves(tmp_path, []).empty
 
 
+def test_collect_curves_leaves_out_rows_of_other_settings(tmp_path) -> None:
+    run = tmp_path / "runs" / "a-every_step-s0"
+    run.mkdir(parents=True)
+    rows = [[100, "train", 0.5, 0.1, 9.0, 0.4, 0.1, "aaa"], [100, "train", 0.7, 0.1, 9.0, 0.4,
+                                                            0.1, "bbb"]]
+    pd.DataFrame(rows, columns=[*CURVE_COLUMNS, "settings_hash"]).to_csv(run / "curve.csv",
+                                                                         index=False)
+    spec = {"agent": "a", "seed": 0, "visibility_update": "every_step"}
+    df = collect_curves(tmp_path, [{"run": "a-every_step-s0", "spec": spec, "curve": "bbb"}])
+    assert df["node_recall"].tolist() == [0.7] and "settings_hash" not in df.columns
+
+
 def test_chosen_on_train_picks_by_train_recall_under_the_length_cap() -> None:
     # seed 0: 100k has the best train recall but is too long for a 25-step cap; 50k is chosen
     # even though 150k is better on test (selection never looks at test).

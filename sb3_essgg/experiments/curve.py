@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from sb3_essgg.experiments.episodes import HASH_COLUMN
 from sb3_essgg.io import read_file
 
 CURVE_COLUMNS = ["env_steps", "split", "node_recall", "node_recall_ci95", "steps", "random_eq",
@@ -36,7 +37,7 @@ CURVE_COLUMNS = ["env_steps", "split", "node_recall", "node_recall_ci95", "steps
 def read_curve(path: Path) -> pd.DataFrame:
     """The rows of a ``curve.csv`` (:class:`~sb3_essgg.io.CorruptFileError` naming it if it
     does not parse)."""
-    return read_file(path, lambda p: pd.read_csv(p, dtype={"settings_hash": str}),
+    return read_file(path, lambda p: pd.read_csv(p, dtype={HASH_COLUMN: str}),
                      "learning-curve table", "delete it and rerun the ablation runner to "
                      "recompute it")
 
@@ -51,8 +52,8 @@ def collect_curves(out: Path, runs: list[dict[str, Any]]) -> pd.DataFrame:
         if path.is_file():
             spec = res["spec"]
             df = read_curve(path)
-            if "settings_hash" in df.columns and res.get("curve"):
-                df = df[df.pop("settings_hash") == res["curve"]]
+            if HASH_COLUMN in df.columns and res.get("curve"):
+                df = df[df.pop(HASH_COLUMN) == res["curve"]]
             frames.append(df.assign(agent=spec["agent"], seed=spec["seed"],
                                     visibility_update=spec["visibility_update"]))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()

@@ -245,7 +245,7 @@ def _play_model(spec: RunSpec, model: Any, config: dict[str, Any], split: str, e
 
 
 def play_baseline(make_agent: Callable[[gym.Env], Any], split: str, ev: EvalConfig,
-                   visibility_update: str, seed: int, episodes: int) -> pd.DataFrame:
+                  visibility_update: str, seed: int, episodes: int) -> pd.DataFrame:
     """The episode table of a no-learning agent ``make_agent(env)`` on ``split``."""
     env = _baseline_env(split, ev, visibility_update)
     try:
@@ -269,9 +269,10 @@ def evaluate(spec: RunSpec, run_dir: Path, trained: str
     for split in ev.splits:
         path = run_dir / "eval" / f"{split}_agent.csv"
         hashes[path.name] = table_hash(trained, split, "agent", ev, ev.deterministic)
-        agent_df = ensure_table(path, hashes[path.name], ev.episodes, lambda s=split: _play_model(
-            spec, model, config, s, ev.episodes, plot_dir=run_dir / "eval" / f"{s}_agent",
-            plots=ev.plots))
+        agent_df = ensure_table(path, hashes[path.name], ev.episodes,
+                                lambda s=split: _play_model(
+                                    spec, model, config, s, ev.episodes,
+                                    plot_dir=run_dir / "eval" / f"{s}_agent", plots=ev.plots))
         summary[split] = {"agent": float(agent_df["node_recall"].mean()),
                           "agent_steps": float(agent_df["steps"].mean())}
         for who, baseline in equal_length_baselines(agent_df["steps"].mean(), spec.seed,
@@ -316,7 +317,7 @@ def evaluate_curve(spec: RunSpec, run_dir: Path, trained: str) -> pd.DataFrame:
             walk = equal_length_baselines(agent["steps"].mean(), spec.seed,
                                           ev.max_steps)["random_eq"]
             rand = play_baseline(lambda _, w=walk: w, split, ev, spec.visibility_update,
-                                  spec.seed, ev.curve_episodes)
+                                 spec.seed, ev.curve_episodes)
             recall, recall_ci = _mean_ci(agent["node_recall"])
             walk_recall, walk_ci = _mean_ci(rand["node_recall"])
             rows.append({"env_steps": steps, "split": split, "node_recall": recall,
