@@ -105,6 +105,17 @@ def test_rerun_with_other_timesteps_is_refused_then_replaced(tmp_path, preset, n
     assert json.loads((out / "runs" / RUN / "result.json").read_text())["steps"] == 400
 
 
+def test_run_folder_without_recorded_settings_is_refused(tmp_path, preset):
+    out = tmp_path / "out"
+    legacy = out / "runs" / RUN
+    legacy.mkdir(parents=True)
+    (legacy / "progress.json").write_text('{"segments": []}')  # training, settings unknown
+    with pytest.raises(SystemExit, match=rf"'{legacy}' holds training whose settings were "
+                                         "not recorded"):
+        _main(out, preset)
+    assert not (out / "invocations.jsonl").exists()  # refused before anything is recorded
+
+
 def test_short_corrupt_or_missing_tables_are_recomputed(tmp_path, preset, no_training):
     out = tmp_path / "out"
     _main(out, preset)
