@@ -22,8 +22,8 @@ THESIS_AGENTS = [n for n, s in AGENTS.items() if s.algo in ("recurrent_a2c", "re
 
 
 def test_presets_load_and_plan_every_agent_seed_and_rule():
-    for name in ("thesis", "fast", "smoke", "explorer", "explorer_rho002", "explorer_strict",
-                 "explorer_strict_rho003", "explorer_full", "quickstart"):
+    for name in ("thesis", "fast", "smoke", "explorer_thesis", "explorer_rho002",
+                 "explorer_strict", "explorer_strict_rho005", "explorer_full", "quickstart"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
         rules = preset["visibility_update"]

@@ -82,12 +82,14 @@ def test_the_selected_agents_are_the_benchmarks_choices():
     assert [b["env_kwargs"]["visibility_update"] for b in (thesis, strict, full)] == [
         "every_step", "once_per_position", "every_step"]
     assert [b["env_kwargs"]["max_steps"] for b in (thesis, strict, full)] == [40, 40, 200]
-    assert ablation.load_preset("explorer")["agents"] == ["explorer_thesis"]
-    assert ablation.load_preset("explorer_strict_rho003")["agents"] == ["explorer_strict"]
+    for setting in ("explorer_thesis", "explorer_strict", "explorer_full"):  # preset = its agent
+        assert ablation.load_preset(setting)["agents"] == [setting]
 
 
 def test_renamed_names_say_what_they_are_now():
     assert not set(RENAMED) & set(AGENTS)
+    with pytest.raises(ablation.PresetError, match="'explorer' was renamed: use 'explorer_thesis'"):
+        ablation.load_preset("explorer")
     with pytest.raises(ValueError, match="'explorer_rho003' was renamed: use explorer_thesis"):
         agent_spec("explorer_rho003")
     with pytest.raises(ValueError, match="'explorer' was renamed.*explorer_rho005"):

@@ -50,6 +50,10 @@ from sb3_essgg.experiments.invocations import append_invocation
 from sb3_essgg.experiments.schema import PresetError, validate_preset
 from sb3_essgg.experiments.specs import EvalConfig, RunSpec
 
+#: Preset names of earlier versions, with what they are called now (a preset is named after the
+#: registry entry it benchmarks).
+RENAMED_PRESETS = {"explorer": "explorer_thesis", "explorer_strict_rho003": "explorer_strict"}
+
 
 def load_preset(name_or_path: str) -> dict[str, Any]:
     """A preset by name (shipped ``presets/<name>.yml``) or path, checked against
@@ -57,6 +61,9 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
     path = Path(name_or_path)
     if path.suffix not in (".yml", ".yaml"):
         shipped = resources.files("sb3_essgg.experiments") / "presets" / f"{name_or_path}.yml"
+        if not shipped.is_file() and name_or_path in RENAMED_PRESETS:
+            raise PresetError(f"preset {name_or_path!r} was renamed: use "
+                              f"{RENAMED_PRESETS[name_or_path]!r}")
         if not shipped.is_file():
             names = sorted(p.name[:-4] for p in (resources.files("sb3_essgg.experiments")
                                                 / "presets").iterdir() if p.name.endswith(".yml"))

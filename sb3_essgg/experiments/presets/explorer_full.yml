@@ -1,8 +1,8 @@
-# Issue 14, full coverage: a 200-step cap (training and evaluation) and the agent still chooses
+# Benchmark, full coverage: a 200-step cap in training and evaluation, the agent still chooses
 # Stop; rho 0.001 so that stopping pays only when (almost) nothing is left to find. The oracle's
-# mean steps on the same starts is the yardstick (target: recall >= 0.99 at <= 1.25x its steps).
-# 3 seeds x 200k env steps, every_step, the stochastic policy (the thesis protocol; chosen
-# beforehand, not selected: a deterministic policy caught in a loop would run to the 200 cap).
+# mean steps on the same starts is the yardstick. 3 seeds x 200k env steps, every_step, the
+# stochastic policy (chosen beforehand: a deterministic policy caught in a loop would run to the
+# cap). Report: results/explorer/full/.
 description: explorer, 200-step cap, rho 0.001, 3 seeds x 200k steps, 100 eval episodes
 agents: [explorer_full]
 seeds: [0, 1, 2]

@@ -1,12 +1,11 @@
-# Issue 14, strict setting: as the explorer preset, but trained and evaluated under
-# visibility_update=once_per_position (re-looking from a cell already visited adds nothing: the
-# spin loophole closed), with rho 0.005 (hyperparams/explorer_strict_rho005.py) and the stochastic policy
-# (single seed F: train 0.938 stochastic vs 0.937 deterministic, a tie; test not looked at).
-# 3 seeds x 300k env steps.
-description: explorer under once_per_position, 3 seeds x 300k steps, 100 eval episodes
-agents: [explorer_strict_rho005]
+# Benchmark, strict setting (once_per_position in training and evaluation: re-looking from a
+# visited cell adds nothing), the selected agent explorer_strict: rho 0.003, 3 seeds x 400k env
+# steps, stochastic policy, 100 eval episodes, curve every 50k. Chosen on the train kitchens over
+# explorer_strict_rho005 (train 0.963 vs 0.958). Report: results/explorer/strict_rho003/.
+description: explorer under once_per_position, rho 0.003, 3 seeds x 400k steps, 100 eval episodes
+agents: [explorer_strict]
 seeds: [0, 1, 2]
-timesteps: 300000
+timesteps: 400000
 visibility_update: [once_per_position]
 vision: none
 save_freq: 50000
