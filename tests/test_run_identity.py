@@ -17,7 +17,7 @@ import pandas as pd
 import pytest
 
 from sb3_essgg.agents.random_walk import RandomWalkAgent
-from sb3_essgg.experiments import ablation, runs
+from sb3_essgg.experiments import ablation, report, runs
 from sb3_essgg.experiments.episodes import read_table
 from sb3_essgg.experiments.identity import differences, settings_hash
 from sb3_essgg.experiments.inventory import inventory
@@ -258,3 +258,27 @@ def test_each_invocation_appends_its_record(tmp_path, preset, no_training):
     assert not (out / "preset.json").exists()
     recorded = json.loads((out / "runs" / RUN / "result.json").read_text())["hash"]
     assert first["plan"][RUN] == recorded
+
+
+def test_report_writes_its_manifest_and_prints_the_verdicts(tmp_path, preset, no_training,
+                                                            capsys):
+    out = tmp_path / "out"
+    _main(out, preset)
+    _main(out, preset, "--seeds", "3")
+    capsys.readouterr()
+    report.main([str(out)])
+    printed = capsys.readouterr().out
+    manifest = json.loads((out / "report" / "manifest.json").read_text())
+    first, second = read_invocations(out)
+    assert manifest["commands"] == [
+        "python -m sb3_essgg.experiments.ablation " + " ".join(r["argv"]) for r in (first, second)]
+    assert manifest["report_command"] == f"python -m sb3_essgg.experiments.report {out}"
+    assert manifest["seeds"] == [0, 3] and manifest["preset"] == second["preset"]
+    assert manifest["commit"] == second["commit"]
+    assert manifest["last_invocation"] == second["time"]
+    assert manifest["machine"]["cpu_count"] >= 1 and manifest["machine"]["torch_threads"] >= 1
+    verdicts = pd.read_csv(out / "report" / "verdicts.csv")
+    assert len(verdicts) > 0
+    for row in verdicts.itertuples():
+        assert f"{row.agent} on {row.split} ({row.visibility_update}) vs {row.versus}: " \
+               f"{row.diff:+.3f}" in printed

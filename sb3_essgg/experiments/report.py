@@ -56,6 +56,7 @@ from sb3_essgg.experiments.curve import (  # noqa: E402
 )
 from sb3_essgg.experiments.episodes import curve, write_table  # noqa: E402
 from sb3_essgg.experiments.inventory import Inventory, inventory  # noqa: E402
+from sb3_essgg.experiments.manifest import write_manifest
 from sb3_essgg.experiments.plots import (  # noqa: E402
     finish_step_axes,
     mean_band,
@@ -316,10 +317,18 @@ def copy_trajectories(out: Path, report: Path, runs: list[dict[str, Any]]) -> li
     return names
 
 
-def write_report(out: Path, select_max_steps: float | None = None) -> Path:
+def verdict_lines(verd: pd.DataFrame) -> list[str]:
+    """One line per verdict, e.g. ``explorer_quick on test (every_step) vs frontier, same
+    length: +0.016 [-0.003, +0.034] not distinguishable``."""
+    return [f"{r.agent} on {r.split} ({r.visibility_update}) vs {r.versus}: {r.diff:+.3f} "
+            f"[{r.ci_low:+.3f}, {r.ci_high:+.3f}] {r.verdict}" for r in verd.itertuples()]
+
+
+def write_report(out: Path, select_max_steps: float | None = None,
+                 argv: list[str] | None = None) -> Path:
     """Collect every finished run and baseline of ``out`` and write ``out/report/``;
     ``select_max_steps`` caps the mean length of the checkpoints the train-kitchen selection
-    may choose (None: any)."""
+    may choose (None: any); ``argv``: the report's own command line, for its manifest."""
     out = Path(out)
     report = out / "report"
     inv = inventory(out)
@@ -344,7 +353,12 @@ def write_report(out: Path, select_max_steps: float | None = None) -> Path:
     atomic_write_text(report / "report.md", markdown(
         tab, verd, figures, learning, copy_trajectories(out, report, runs), select_max_steps,
         inv.problems))
-    print(f"wrote {report / 'report.md'}")
+    write_manifest(out, report, sorted(int(s) for s in per_seed["seed"].unique()),
+                   [str(out)] if argv is None else argv)
+    print("Node Recall minus each baseline's (bootstrap 95 % CI over seeds × episodes):")
+    for line in verdict_lines(verd) if len(verd) else ["no agent with baselines to compare"]:
+        print(f"  {line}")
+    print(f"wrote {report / 'report.md'} and manifest.json")
     return report / "report.md"
 
 
@@ -356,7 +370,7 @@ def main(argv: list[str] | None = None) -> Path:
                    help="the checkpoint chosen on the train kitchens must have at most this "
                         "mean length there (e.g. a target's step budget); default: any")
     args = p.parse_args(argv)
-    return write_report(args.out, args.select_max_steps)
+    return write_report(args.out, args.select_max_steps, sys.argv[1:] if argv is None else argv)
 
 
 if __name__ == "__main__":
