@@ -1,7 +1,9 @@
-"""The acting memo of node states (sb3_essgg/features/state_memo.py): the features it gives
-equal a fresh computation's while acting, it is really reused, it is never stale after the
-weights change (optimiser steps, fused Adam, load_state_dict, in-place edits), and its keys
-are exact."""
+"""The acting memo of node states (sb3_essgg/features/state_memo.py): inside an acting scope
+the features it gives equal a fresh computation's and it is really reused; a scope starts and
+ends empty (exceptions included); outside a scope it never serves, whatever changed the weights
+(param.data writes, functional_call, optimiser steps, load_state_dict, in-place edits); a call
+with gradients or in training mode computes afresh and ends the scope; its keys are exact. The
+rollout collections that enter the scope: tests/test_acting_memo_rollouts.py."""
 
 from __future__ import annotations
 
@@ -17,7 +19,14 @@ import sb3_essgg  # noqa: F401
 from sb3_essgg.envs.observation import GRAPH_KEYS
 from sb3_essgg.features import state_memo
 from sb3_essgg.features.graph_encoder import GraphEncoder
-from sb3_essgg.features.state_memo import input_keys, neighbourhood_keys
+from sb3_essgg.features.state_memo import (
+    NodeStateMemo,
+    acting_memo,
+    input_keys,
+    neighbourhood_keys,
+)
+
+TOL = dict(atol=1e-5, rtol=1e-5)
 
 
 def _steps(n_envs: int, n_steps: int) -> list[list[torch.Tensor]]:
@@ -39,117 +48,209 @@ def walks() -> list[list[torch.Tensor]]:
     return _steps(3, 12)
 
 
-def _encoder(reuse: bool, graphs: bool | None = None) -> GraphEncoder:
+def _encoder(reuse: bool, graphs: bool | None = None, seed: int = 0) -> GraphEncoder:
     """Node-state reuse ``reuse``; whole-graph reuse ``graphs`` (default: the same)."""
-    torch.manual_seed(0)
+    torch.manual_seed(seed)
     return GraphEncoder(hidden=32, heads=4, reuse_states=reuse,
                         reuse_graphs=reuse if graphs is None else graphs)
 
 
 def _acting(enc: GraphEncoder, batches: list[list[torch.Tensor]]) -> torch.Tensor:
+    """Acting calls (eval mode, no gradients) on each batch, in whatever scope is open."""
+    enc.eval()
     with torch.no_grad():
         return torch.stack([enc(*b) for b in batches])
+
+
+def _fresh(enc: GraphEncoder) -> GraphEncoder:
+    """A copy of ``enc`` that never uses a memo: the reference computation."""
+    fresh = copy.deepcopy(enc)
+    fresh.reuse_states = fresh.reuse_graphs = False
+    return fresh
+
+
+def is_empty(memo: NodeStateMemo) -> bool:
+    """No graph, state, derived row or constant remembered."""
+    tables = (*memo.states, *memo.derived_rows.values())
+    return (not memo.graphs and not memo.constants and not any(memo.books)
+            and all(t.n == 0 for t in tables))
 
 
 def test_remembered_states_equal_fresh_ones_and_are_reused(walks):
     fresh, memo = _encoder(False), _encoder(True, graphs=False)
     want = _acting(fresh, walks)
-    torch.testing.assert_close(_acting(memo, walks), want, atol=1e-5, rtol=1e-5)
-    nodes = sum(int(b[2].sum()) for b in walks)
-    rows = [t.n for t in memo.memo.states]
-    assert len(rows) == 3 and 0 < rows[-1] < 0.6 * nodes  # most node states were reused
-    # the batch composition does not matter: one env at a time from the same memo
-    one = torch.stack([torch.cat([memo(*(a[i:i + 1] for a in b)) for i in range(3)])
-                       for b in walks[:4]])
-    torch.testing.assert_close(one, want[:4], atol=1e-5, rtol=1e-5)
-    assert memo.memo.states[-1].n == rows[-1]  # nothing new to compute
+    with acting_memo(memo):
+        torch.testing.assert_close(_acting(memo, walks), want, **TOL)
+        nodes = sum(int(b[2].sum()) for b in walks)
+        rows = [t.n for t in memo.memo.states]
+        assert len(rows) == 3 and 0 < rows[-1] < 0.6 * nodes  # most node states were reused
+        hits = memo.memo.hits
+        # the batch composition does not matter: one env at a time from the same memo
+        with torch.no_grad():
+            one = torch.stack([torch.cat([memo(*(a[i:i + 1] for a in b)) for i in range(3)])
+                               for b in walks[:4]])
+        torch.testing.assert_close(one, want[:4], **TOL)
+        assert memo.memo.states[-1].n == rows[-1]  # nothing new to compute
+        assert memo.memo.hits > hits
+    assert not memo.memo.active and is_empty(memo.memo)
 
 
 def test_remembered_graphs_equal_fresh_ones_and_skip_all_work(walks):
     want = _acting(_encoder(False), walks)
     memo = _encoder(False, graphs=True)
-    first = _acting(memo, walks)
-    torch.testing.assert_close(first, want, atol=1e-5, rtol=1e-5)
-    n_graphs = len(memo.memo.graphs)
-    assert 0 < n_graphs <= 3 * len(walks)
-    calls = []
-    memo._encode = lambda *a: calls.append(a) or GraphEncoder._encode(memo, *a)
-    repeated = _acting(memo, walks[::-1])  # every graph seen: nothing is encoded again
-    assert torch.equal(repeated, first.flip(0))  # the remembered vectors themselves
-    assert not calls and len(memo.memo.graphs) == n_graphs
-    # a graph seen before next to a new one (other padding content): only the new is encoded
-    noisy = [a.clone() for a in walks[0]]
-    noisy[1][:, -1] = 5.0  # the last node slot is padding in these small graphs
-    assert not noisy[2][:, -1].any()
-    mixed = [torch.cat([a[:1], b[1:2]]) for a, b in zip(walks[1], noisy, strict=True)]
-    torch.testing.assert_close(_acting(memo, [mixed])[0], torch.stack([want[1, 0], want[0, 1]]),
-                               atol=1e-5, rtol=1e-5)
-    assert len(calls) == 1 and calls[0][0].shape[0] == 1
+    with acting_memo(memo):
+        first = _acting(memo, walks)
+        torch.testing.assert_close(first, want, **TOL)
+        n_graphs = len(memo.memo.graphs)
+        assert 0 < n_graphs <= 3 * len(walks)
+        calls = []
+        memo._encode = lambda *a: calls.append(a) or GraphEncoder._encode(memo, *a)
+        repeated = _acting(memo, walks[::-1])  # every graph seen: nothing is encoded again
+        assert torch.equal(repeated, first.flip(0))  # the remembered vectors themselves
+        assert not calls and len(memo.memo.graphs) == n_graphs
+        # a graph seen before next to a new one (other padding content): only it is encoded
+        noisy = [a.clone() for a in walks[0]]
+        noisy[1][:, -1] = 5.0  # the last node slot is padding in these small graphs
+        assert not noisy[2][:, -1].any()
+        mixed = [torch.cat([a[:1], b[1:2]]) for a, b in zip(walks[1], noisy, strict=True)]
+        torch.testing.assert_close(_acting(memo, [mixed])[0],
+                                   torch.stack([want[1, 0], want[0, 1]]), **TOL)
+        assert len(calls) == 1 and calls[0][0].shape[0] == 1
 
 
 def test_inference_mode_and_no_grad_calls_share_an_encoder(walks):
     enc, want = _encoder(True), _acting(_encoder(False), walks)
-    for i, b in enumerate(walks):  # the memo's tables are inference tensors after the first
-        with torch.inference_mode(i in (0, 6)), torch.no_grad():
-            torch.testing.assert_close(enc(*b), want[i], atol=1e-5, rtol=1e-5)
+    enc.eval()
+    with acting_memo(enc):
+        for i, b in enumerate(walks):  # the memo's tables are inference tensors after the first
+            with torch.inference_mode(i in (0, 6)), torch.no_grad():
+                torch.testing.assert_close(enc(*b), want[i], **TOL)
+        assert enc.memo.hits > 0
 
 
-def test_training_calls_do_not_use_the_memo(walks):
+@pytest.mark.parametrize("call", ["grad", "train_mode"])
+def test_a_training_call_computes_afresh_and_ends_the_scope(walks, call):
     enc = _encoder(True)
-    out = enc(*walks[0])
-    assert out.requires_grad and all(t.n == 0 for t in enc.memo.states)
-    assert not enc.memo.graphs
+    with acting_memo(enc):
+        _acting(enc, walks[:3])
+        assert enc.memo.states[-1].n > 0
+        if call == "grad":
+            out = enc(*walks[0])
+            assert out.requires_grad
+        else:
+            enc.train()
+            with torch.no_grad():
+                out = enc(*walks[0])
+        assert not enc.memo.active and is_empty(enc.memo)
+        torch.testing.assert_close(out, _acting(_fresh(enc), walks[:1])[0], **TOL)
+        hits = enc.memo.hits
+        _acting(enc, walks[:3])  # the scope is over: nothing is remembered or served
+        assert enc.memo.hits == hits and is_empty(enc.memo)
 
 
-@pytest.mark.parametrize("change", ["sgd", "fused_adam", "load_state_dict", "in_place", "to"])
-def test_memo_is_never_stale_after_the_weights_change(walks, change):
+@pytest.mark.parametrize("optimiser", ["sgd", "fused_adam"])
+def test_an_update_inside_a_scope_is_not_served_stale_features(walks, optimiser):
     enc = _encoder(True)
-    other = GraphEncoder(hidden=32, heads=4)  # built first: building bumps the memo's clock
-    _acting(enc, walks[:6])  # fill the memo
-    if change in ("sgd", "fused_adam"):
-        opt = (torch.optim.SGD(enc.parameters(), lr=0.1) if change == "sgd" else
-               torch.optim.Adam(enc.parameters(), lr=0.1, fused=True))
+    opt = (torch.optim.SGD(enc.parameters(), lr=0.1) if optimiser == "sgd" else
+           torch.optim.Adam(enc.parameters(), lr=0.1, fused=True))
+    with acting_memo(enc):
+        before = _acting(enc, walks)  # fill the memo
+        enc.train()
         enc(*walks[0]).square().sum().backward()
         opt.step()
-    elif change == "load_state_dict":
+        got = _acting(enc, walks)
+    torch.testing.assert_close(got, _acting(_fresh(enc), walks), **TOL)
+    assert not torch.allclose(got, before, atol=1e-3)  # the step changed the features
+
+
+def _change(enc: GraphEncoder, how: str, other: GraphEncoder, batch: list[torch.Tensor]
+            ) -> None:
+    """Change ``enc``'s weights: to ``other``'s, in place, or by an SGD step on ``batch``."""
+    if how == "param_data":  # how SB3's polyak_update writes: no version counter moves
+        for p, q in zip(enc.parameters(), other.parameters(), strict=True):
+            p.data.copy_(q.data)
+    elif how == "load_state_dict":
         enc.load_state_dict(other.state_dict())
-    elif change == "in_place":
+    elif how == "in_place":
         with torch.no_grad():
             enc.convs[0].kqv_lin.lins["object"].weight.mul_(2.0)
     else:
-        enc.to(torch.float64).to(torch.float32)
-    fresh = copy.deepcopy(enc)
-    fresh.reuse_states = False
-    torch.testing.assert_close(_acting(enc, walks), _acting(fresh, walks), atol=1e-5,
-                               rtol=1e-5)
+        opt = torch.optim.SGD(enc.parameters(), lr=0.1)
+        enc.train()
+        enc(*batch).square().sum().backward()
+        opt.step()
 
 
-def test_copies_start_empty_and_the_memo_restarts_past_its_limit(walks, monkeypatch):
+@pytest.mark.parametrize("how", ["param_data", "load_state_dict", "in_place", "sgd"])
+def test_outside_a_scope_the_memo_never_serves(walks, how):
     enc = _encoder(True)
-    want = _acting(enc, walks)
-    for twin in (copy.deepcopy(enc), pickle.loads(pickle.dumps(enc))):
-        assert all(t.n == 0 for t in twin.memo.states) or not twin.memo.states
-        torch.testing.assert_close(_acting(twin, walks), want, atol=1e-5, rtol=1e-5)
+    with acting_memo(enc):
+        before = _acting(enc, walks)  # fill the memo, then leave the scope
+    _change(enc, how, _encoder(False, seed=1), walks[0])
+    hits = enc.memo.hits
+    got = _acting(enc, walks)
+    torch.testing.assert_close(got, _acting(_fresh(enc), walks), **TOL)
+    assert not torch.allclose(got, before, atol=1e-3)  # the change mattered
+    assert enc.memo.hits == hits and is_empty(enc.memo)
+
+
+def test_functional_call_outside_a_scope_uses_the_given_parameters(walks):
+    enc, other = _encoder(True), _encoder(False, seed=1).eval()
+    with acting_memo(enc):
+        _acting(enc, walks)
+    params = dict(other.named_parameters())
+    enc.eval()
+    with torch.no_grad():
+        for b in walks[:4]:
+            torch.testing.assert_close(torch.func.functional_call(enc, params, tuple(b)),
+                                       other(*b), **TOL)
+            torch.testing.assert_close(enc(*b), _fresh(enc)(*b), **TOL)  # its own weights
+
+
+def test_a_scope_starts_and_ends_empty_even_on_exceptions(walks):
+    enc = _encoder(True)
+    with acting_memo(enc) as opened:
+        assert opened == [enc.memo] and enc.memo.active and is_empty(enc.memo)
+        _acting(enc, walks[:4])
+        with acting_memo(enc) as inner:  # nested: the outer scope keeps it
+            assert inner == []
+        assert enc.memo.active and enc.memo.graphs
+    assert not enc.memo.active and is_empty(enc.memo)
+    with pytest.raises(RuntimeError, match="env failed"), acting_memo(enc):
+        _acting(enc, walks[:4])
+        assert not is_empty(enc.memo)
+        raise RuntimeError("env failed")
+    assert not enc.memo.active and is_empty(enc.memo)
+
+
+def test_copies_start_closed_and_the_memo_restarts_past_its_limit(walks, monkeypatch):
+    enc = _encoder(True)
+    with acting_memo(enc):
+        want = _acting(enc, walks)
+        for twin in (copy.deepcopy(enc), pickle.loads(pickle.dumps(enc))):
+            assert not twin.memo.active and is_empty(twin.memo)
+            torch.testing.assert_close(_acting(twin, walks), want, **TOL)
+        full = sum(t.n for t in enc.memo.states)
     monkeypatch.setattr(state_memo, "MAX_ROWS", 60)
     small = _encoder(True)
-    torch.testing.assert_close(_acting(small, walks), want, atol=1e-5, rtol=1e-5)
-    assert sum(t.n for t in small.memo.states) < sum(t.n for t in enc.memo.states)
+    with acting_memo(small):
+        torch.testing.assert_close(_acting(small, walks), want, **TOL)
+        assert 0 < sum(t.n for t in small.memo.states) < full
 
 
 def test_a_failed_computation_leaves_no_dangling_rows(walks, monkeypatch):
     enc = _encoder(True, graphs=False)
-    _acting(enc, walks[:3])
-    conv = enc.convs[1]
+    with acting_memo(enc):
+        _acting(enc, walks[:3])
 
-    def broken(*args, **kwargs):
-        raise KeyboardInterrupt
+        def broken(*args, **kwargs):
+            raise KeyboardInterrupt
 
-    monkeypatch.setattr(conv, "forward_single", broken)
-    with pytest.raises(KeyboardInterrupt):
-        _acting(enc, walks[3:6])
-    monkeypatch.undo()
-    torch.testing.assert_close(_acting(enc, walks), _acting(_encoder(False), walks), atol=1e-5,
-                               rtol=1e-5)
+        monkeypatch.setattr(enc.convs[1], "forward_single", broken)
+        with pytest.raises(KeyboardInterrupt):
+            _acting(enc, walks[3:6])
+        monkeypatch.undo()
+        torch.testing.assert_close(_acting(enc, walks), _acting(_encoder(False), walks), **TOL)
 
 
 def test_keys_are_exact():

@@ -95,10 +95,11 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         re-initialise the extractor) skips the modules whose weights were loaded from a file
         (the whole extractor with ``pretrained_encoder``, the backbone with ImageNet weights;
         see :attr:`loaded_from`). False: ``apply`` reaches every module, as in torch.
-    :param acting_memo: while acting (no gradients, < 32 envs) both graph encoders reuse the
-        vectors of graphs met since the weights last changed, and the GSSG encoder also
-        computes only the node states not met (:mod:`~sb3_essgg.features.state_memo`; the
-        same features to float rounding). False: every acting call computes everything.
+    :param acting_memo: inside an acting scope (one rollout collection, see
+        :func:`~sb3_essgg.features.state_memo.acting_memo`; no gradients, < 32 envs) both graph
+        encoders reuse the vectors of graphs met earlier in the scope, and the GSSG encoder
+        also computes only the node states not met (the same features to float rounding).
+        Outside a scope, or False: every call computes everything.
     """
 
     def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",

@@ -75,15 +75,16 @@ class GraphEncoder(nn.Module):
             ``NO_GRAD_DEDUPE_MIN`` without), run each HGT layer once per class of nodes whose
             outputs are provably equal (:mod:`~sb3_essgg.features.node_classes`; consecutive
             steps share most of the GSSG) and gather; the same result to float rounding.
-        reuse_states: in acting batches (no gradients, fewer than ``NO_GRAD_DEDUPE_MIN``
-            graphs) compute only node states not met since the weights last changed and
-            take the others from a :class:`~sb3_essgg.features.state_memo.NodeStateMemo`;
-            the same result to float rounding. Pays for the GSSG (consecutive steps share
-            most of it: 10 envs, 40 steps 27 → 16 ms a call); costs 5–10 % on the LSSG.
-        reuse_graphs: in acting batches, a graph met since the weights last changed (the
-            same padded bytes) takes its remembered vector without any computation: a random
-            walk repeats its LSSG (the pose) on 33 % of the steps of a 40-step rollout and its
-            GSSG on 14 %.
+        reuse_states: inside an acting scope (:func:`~sb3_essgg.features.state_memo.acting_memo`:
+            one rollout collection, no gradients, fewer than ``NO_GRAD_DEDUPE_MIN`` graphs)
+            compute only node states not met earlier in the scope and take the others from a
+            :class:`~sb3_essgg.features.state_memo.NodeStateMemo`; the same result to float
+            rounding. Pays for the GSSG (consecutive steps share most of it: 10 envs, 40 steps
+            27 → 16 ms a call); costs 5–10 % on the LSSG. Outside a scope: no effect.
+        reuse_graphs: inside an acting scope, a graph met earlier in the scope (the same
+            padded bytes) takes its remembered vector without any computation: a random walk
+            repeats its LSSG (the pose) on 33 % of the steps of a 40-step rollout and its GSSG
+            on 14 %.
     """
 
     def __init__(self, hidden: int = 256, heads: int = 4, layers: int = 2,
@@ -120,20 +121,32 @@ class GraphEncoder(nn.Module):
         Padding content is ignored; an empty graph gives the zero vector."""
         args = (node_types, node_features, node_mask, edge_index, edge_types, edge_mask)
         b, step = node_types.shape[0], self.graphs_per_pass
-        if self.reuse_graphs and not torch.is_grad_enabled() and b < NO_GRAD_DEDUPE_MIN:
+        if self.reuse_graphs and self._memo_serves(b):
             return self._remembered_graphs(args)
         if b <= step:
             return self._encode(*args)
         return torch.cat([self._encode(*(a[i:i + step] for a in args))
                           for i in range(0, b, step)])
 
-    def _remembered_graphs(self, args: tuple[torch.Tensor, ...]) -> torch.Tensor:
-        """:meth:`forward` through the memo: graphs met since the weights last changed (the
-        same bytes) take their remembered vector, the others are encoded and remembered."""
+    def _memo_serves(self, batch: int) -> bool:
+        """Whether this call of ``batch`` graphs goes through the memo: inside an acting scope,
+        without gradients, in eval mode, and a small (acting) batch. A call with gradients or
+        in training mode ends the scope: the weights may change after it."""
         memo = self.memo
-        memo.validate(self, len(self.convs))
+        if not memo.active:
+            return False
+        if torch.is_grad_enabled() or self.training:
+            memo.close()
+            return False
+        memo.prepare(len(self.convs))
+        return batch < NO_GRAD_DEDUPE_MIN
+
+    def _remembered_graphs(self, args: tuple[torch.Tensor, ...]) -> torch.Tensor:
+        """:meth:`forward` through the memo: graphs met earlier in the acting scope (the same
+        bytes) take their remembered vector, the others are encoded and remembered."""
+        memo = self.memo
         keys = graph_keys([a.cpu().numpy() for a in args])
-        vectors = [memo.graphs.get(k) for k in keys]
+        vectors = memo.graph_vectors(keys)
         miss = [i for i, v in enumerate(vectors) if v is None]
         if miss:
             pick = torch.tensor(miss, device=args[0].device)
@@ -156,7 +169,7 @@ class GraphEncoder(nn.Module):
         # Classes pay off in training batches of consecutive steps and in large no-grad batches
         # of stored steps, not in acting batches (one graph per env, different graphs).
         grad, big = torch.is_grad_enabled(), b >= NO_GRAD_DEDUPE_MIN
-        if self.reuse_states and not grad and not big and types.shape[0]:
+        if self.reuse_states and types.shape[0] and self._memo_serves(b):
             x, cls, parts = self._remembered_states(types, feats, edges, rel)
         else:
             dedupe = self.dedupe and b > 1 and (grad or big)
@@ -213,11 +226,10 @@ class GraphEncoder(nn.Module):
     def _remembered_states(self, types: torch.Tensor, feats: torch.Tensor, edges: torch.Tensor,
                            rel: torch.Tensor
                            ) -> tuple[torch.Tensor, torch.Tensor, tuple[torch.Tensor, ...]]:
-        """:meth:`_node_states` through the memo: only states not met since the weights last
-        changed are computed. Same arguments; returns (rows, row of each node) and the two
+        """:meth:`_node_states` through the memo: only states not met earlier in the acting
+        scope are computed. Same arguments; returns (rows, row of each node) and the two
         parts :meth:`_edge_vectors` gathers, also remembered."""
         memo, device = self.memo, types.device
-        memo.validate(self, len(self.convs))
         np_types = types.cpu().numpy()
         src, dst = edges[0].cpu().numpy(), edges[1].cpu().numpy()
         both_src, both_dst = np.concatenate([src, dst]), np.concatenate([dst, src])

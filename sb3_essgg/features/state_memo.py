@@ -1,58 +1,42 @@
-"""Node states and graph vectors remembered across acting calls, until the weights change.
+"""Node states and graph vectors remembered while acting, inside one acting scope.
 
 While a rollout is collected no weight changes, so a graph node whose HGT-layer output was
 computed at an earlier step needs no new computation: consecutive steps share most of the
 global scene graph (a 40-step rollout of the training kitchens: 2,214 GSSG node-steps, 602 and
 685 distinct states after the first and second layer). :class:`NodeStateMemo` keeps, per layer,
-a table of the states met since the last weight change and the exact key of each, so acting
-computes only the new ones — the same rows a fresh computation gives, to float rounding.
+a table of the states met in the scope and the exact key of each, so acting computes only the
+new ones — the same rows a fresh computation gives, to float rounding.
 
 Keys are exact (bytes, not hashes), as in :mod:`.node_classes`: layer 0 keys a node by its type
 and input features; layer ``l + 1`` by its own layer-``l`` row and the sorted list of
 (edge type, source's layer-``l`` row) over its incoming edges — everything an HGT layer's
 output depends on.
 
-The memo forgets everything when any optimiser anywhere takes a step (a global
-``torch.optim`` post-step hook: fused Adam updates weights without bumping their version
-counters), when a parameter is registered anywhere, when a parameter's storage, version
-(``load_state_dict``, in-place edits), dtype or device changes, on ``train()``/``eval()`` and
-inference-mode switches, and past :data:`MAX_ROWS` states or :data:`MAX_GRAPHS` graphs.
-Writes through ``param.data`` bypass version counters and cannot be seen — SB3's
-``polyak_update`` of off-policy target networks writes that way (those algorithms do not take
-``ESSGG-v0``'s MultiDiscrete actions): after such writes call ``memo.clear()``, or build the
-extractor with ``acting_memo=False``.
+The memo serves only inside :func:`acting_memo`, a scope where the weights are fixed by
+construction: one rollout collection (:class:`~sb3_essgg.common.sequence.SequenceOnPolicyAlgorithm`
+enters it itself; SB3's algorithms through :class:`~sb3_essgg.callbacks.ActingMemoCallback`).
+The scope starts and ends empty, also on exceptions. Everywhere else (``predict``, evaluation,
+``torch.func.functional_call``, writes through ``param.data``, user code) every call computes
+afresh, so the memo needs no view of how weights change. A forward with gradients or in
+training mode inside a scope computes afresh and ends the scope for that encoder (a step that
+may train means the weights may change next). Past :data:`MAX_ROWS` states or
+:data:`MAX_GRAPHS` graphs the memo starts afresh within its scope.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 
 import numpy as np
 import torch
 from torch import Tensor, nn
-from torch.nn.modules.module import register_module_parameter_registration_hook
-from torch.optim.optimizer import register_optimizer_step_post_hook
 
 #: A memo holding more whole-graph vectors than this starts afresh (≈ 40 MB at width 512).
 MAX_GRAPHS = 20_000
 #: Over all layers, a memo holding more states than this starts afresh: ≈ 200 MB with the
 #: derived rows at width 256 (a 10-env × 40-step rollout holds ≈ 18,000).
 MAX_ROWS = 50_000
-
-_generation = [0]  # bumped by every optimiser step and parameter (re)registration
-
-
-def _optimizer_stepped(optimizer: torch.optim.Optimizer, args: Any, kwargs: Any) -> None:
-    _generation[0] += 1
-
-
-def _parameter_registered(module: nn.Module, name: str, param: nn.Parameter) -> None:
-    _generation[0] += 1  # the memo's list of parameters may be stale
-
-
-register_optimizer_step_post_hook(_optimizer_stepped)
-register_module_parameter_registration_hook(_parameter_registered)
 
 
 def graph_keys(arrays: list[np.ndarray]) -> list[bytes]:
@@ -132,20 +116,32 @@ class _Rows:
 class NodeStateMemo:
     """Per-layer tables of node states and their keys for one graph encoder, and the vectors
     of whole graphs met before (``graphs``: a pose's LSSG is a fixed graph, and the GSSG often
-    does not change for a step).
+    does not change for a step); in use only while :attr:`active` (see :func:`acting_memo`).
 
     ``states[l].data`` (rows, hidden) holds the layer-``l`` states met so far (layer 0: the
     input embedding) and ``books[l]`` maps each key to its row; :meth:`derived` keeps
     functions of those rows (an HGT layer's key/query/value projection, the edge projection's
-    node part), computed once per row, and :meth:`constant` functions of the weights only."""
+    node part), computed once per row, and :meth:`constant` functions of the weights only.
+    ``hits`` counts the graph vectors and node states taken from an earlier call instead of
+    computed, since the memo was built (a diagnostic; never reset)."""
 
     def __init__(self) -> None:
+        self.active = False
+        self.hits = 0
+        self.clear()
+
+    def open(self) -> None:
+        """Start serving, empty (the weights must stay fixed until :meth:`close`)."""
+        self.clear()
+        self.active = True
+
+    def close(self) -> None:
+        """Stop serving and forget everything."""
+        self.active = False
         self.clear()
 
     def clear(self, n_layers: int = 0) -> None:
         """Forget every state (the tables keep their memory for the next ones)."""
-        self.signature: tuple | None = None
-        self.params: list[nn.Parameter] = []
         self.books: list[dict[bytes, int]] = [{} for _ in range(n_layers + 1)]
         old = getattr(self, "states", [])
         self.states = old if len(old) == n_layers + 1 else [_Rows() for _ in range(n_layers + 1)]
@@ -155,31 +151,32 @@ class NodeStateMemo:
         self.constants: dict[str, Tensor] = {}
         self.graphs: dict[bytes, Tensor] = {}  # whole-graph vectors (2·hidden,) by graph key
 
-    def __getstate__(self) -> dict:  # copies and pickles start empty
-        return {}
+    def __getstate__(self) -> dict:  # copies and pickles start closed and empty
+        return {"hits": self.hits}
 
     def __setstate__(self, state: dict) -> None:
-        self.clear()
+        self.__init__()
+        self.hits = state.get("hits", 0)
 
-    def validate(self, module: nn.Module, n_layers: int) -> None:
-        """Forget everything if ``module``'s weights may have changed since the last call."""
-        if self.signature is None or self.signature[0] != _generation[0]:
-            self.params = list(module.parameters())  # walking the module tree costs ~0.5 ms
-        # data_ptr changes with .to() and dtype casts, _version with in-place writes
-        signature = (_generation[0], module.training, torch.is_inference_mode_enabled(), *(
-            (p.data_ptr(), p._version) for p in self.params))
+    def prepare(self, n_layers: int) -> None:
+        """Start afresh past the size limits or for another number of layers."""
         rows = sum(t.n for t in self.states)
-        if (signature != self.signature or rows > MAX_ROWS or len(self.graphs) > MAX_GRAPHS
-                or len(self.states) != n_layers + 1):
-            params = self.params
+        if rows > MAX_ROWS or len(self.graphs) > MAX_GRAPHS or len(self.states) != n_layers + 1:
             self.clear(n_layers)
-            self.signature, self.params = signature, params
+
+    def graph_vectors(self, keys: list[bytes]) -> list[Tensor | None]:
+        """The remembered vector (2·hidden,) of each graph key, None where unseen."""
+        vectors = [self.graphs.get(k) for k in keys]
+        self.hits += sum(v is not None for v in vectors)
+        return vectors
 
     def rows(self, layer: int, keys: list[bytes],
              compute: Callable[[np.ndarray], Tensor]) -> np.ndarray:
         """Rows of ``keys`` (N,) in layer ``layer``'s table, int64. ``compute(new)`` gives the
         states (K, hidden) of the unseen keys, ``new`` (K,) their indices into ``keys``."""
+        seen = len(self.books[layer])
         ids, new = _lookup(self.books[layer], keys)
+        self.hits += int((ids < seen).sum())
         if new.size:
             try:
                 rows = compute(new)
@@ -202,3 +199,33 @@ class NodeStateMemo:
         if name not in self.constants:
             self.constants[name] = fn()
         return self.constants[name]
+
+
+def memos_of(module: nn.Module) -> list[NodeStateMemo]:
+    """The memo of every graph encoder in ``module`` (an extractor, a policy, ...)."""
+    return [m.memo for m in module.modules() if isinstance(getattr(m, "memo", None),
+                                                           NodeStateMemo)]
+
+
+@contextmanager
+def acting_memo(module: nn.Module) -> Iterator[list[NodeStateMemo]]:
+    """Scope in which the graph encoders of ``module`` serve from their memo (those built
+    with ``reuse_states`` / ``reuse_graphs``); the caller promises that no weight changes in
+    it: one rollout collection. The memos start empty and are emptied and turned off on
+    exit, also on exceptions. A memo already in a scope (nested use) is left to that scope.
+    Yields the memos opened here."""
+    opened = [memo for memo in memos_of(module) if not memo.active]
+    for memo in opened:
+        memo.open()
+    try:
+        yield opened
+    finally:
+        for memo in opened:
+            memo.close()
+
+
+def close_acting_memo(module: nn.Module) -> None:
+    """Empty and turn off every memo of ``module``, whichever scope opened it (for a scope
+    left open by an exception that escaped SB3's ``learn``, which calls no callback then)."""
+    for memo in memos_of(module):
+        memo.close()
