@@ -6,7 +6,7 @@ image stream (``vision="none"``, no render) and with a 128-wide HGT, so a few th
 train in minutes on two CPU cores.
 """
 
-from sb3_essgg.zoo import METRICS_CALLBACK, MONITOR_KWARGS, TABLE_8, env_kwargs, policy_kwargs
+from sb3_essgg.zoo import MONITOR_KWARGS, SB3_CALLBACKS, TABLE_8, env_kwargs, policy_kwargs
 
 hyperparams = {
     "ESSGG-v0": {
@@ -20,7 +20,7 @@ hyperparams = {
         **TABLE_8,
         "policy_kwargs": policy_kwargs("none", graph_hidden=128, width=256),
         "env_kwargs": env_kwargs(step_penalty=0.014),
-        "callback": METRICS_CALLBACK,
+        "callback": SB3_CALLBACKS,
         "monitor_kwargs": MONITOR_KWARGS,
     }
 }

@@ -6,8 +6,8 @@ PPO-specific values are SB3 defaults scaled to 40-step episodes.
 
 from sb3_essgg.zoo import (
     CACHED_VISION,
-    METRICS_CALLBACK,
     MONITOR_KWARGS,
+    SB3_CALLBACKS,
     TABLE_8,
     env_kwargs,
     policy_kwargs,
@@ -28,7 +28,7 @@ hyperparams = {
         "policy_kwargs": policy_kwargs("cached"),
         "env_kwargs": env_kwargs(step_penalty=0.014),
         "env_wrapper": CACHED_VISION,
-        "callback": METRICS_CALLBACK,
+        "callback": SB3_CALLBACKS,
         "monitor_kwargs": MONITOR_KWARGS,
     }
 }

@@ -6,8 +6,8 @@ ESSGGExtractor features with a 2-layer LSTM of 512 (Table 8), lr 1e-4, γ 0.99, 
 
 from sb3_essgg.zoo import (
     CACHED_VISION,
-    METRICS_CALLBACK,
     MONITOR_KWARGS,
+    SB3_CALLBACKS,
     TABLE_8,
     env_kwargs,
     policy_kwargs,
@@ -28,7 +28,7 @@ hyperparams = {
         "policy_kwargs": policy_kwargs("cached", lstm_hidden_size=512, n_lstm_layers=2),
         "env_kwargs": env_kwargs(step_penalty=0.014),
         "env_wrapper": CACHED_VISION,
-        "callback": METRICS_CALLBACK,
+        "callback": SB3_CALLBACKS,
         "monitor_kwargs": MONITOR_KWARGS,
     }
 }

@@ -1,9 +1,13 @@
-"""SB3 callbacks: ESSGG episode metrics as TensorBoard scalars."""
+"""SB3 callbacks: ESSGG episode metrics as TensorBoard scalars, and the acting memo's scope
+for SB3's own algorithms."""
 
 from __future__ import annotations
 
+from contextlib import ExitStack
+
 from stable_baselines3.common.callbacks import BaseCallback
 
+from sb3_essgg.features.state_memo import acting_memo, close_acting_memo
 from sb3_essgg.metrics import steps_for_score_1
 
 #: ``info["episode_metrics"]`` entries logged under ``essgg/…`` (means since the last dump).
@@ -32,3 +36,37 @@ class EpisodeMetricsCallback(BaseCallback):
                 means["essgg/steps"], means["essgg/node_recall"]))
             self.logger.record("essgg/episodes", self.episodes)
         return True
+
+
+class ActingMemoCallback(BaseCallback):
+    """Turn on the policy's acting memo (:func:`~sb3_essgg.features.state_memo.acting_memo`)
+    for each rollout collection of an SB3 algorithm (A2C, PPO, RecurrentPPO with
+    :class:`~sb3_essgg.features.ESSGGExtractor`): on from ``on_rollout_start`` to
+    ``on_rollout_end`` (SB3 changes no weight in between), emptied and off at the end of the
+    rollout and of training. Harmless with this project's algorithms, which enter the scope
+    themselves, and with policies without graph encoders.
+
+    An exception escaping ``learn`` mid-rollout reaches no callback: the memo then stays on
+    until the next forward with gradients or in training mode, the next ``learn`` or
+    :func:`~sb3_essgg.features.state_memo.close_acting_memo`; rl-zoo's ``train.py`` calls the
+    first listed callback's ``on_training_end`` on any exit, so list this one first."""
+
+    def __init__(self, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self._scope = ExitStack()
+
+    def _on_training_start(self) -> None:
+        close_acting_memo(self.model.policy)  # a scope an interrupted ``learn`` left open
+
+    def _on_rollout_start(self) -> None:
+        self._scope.close()
+        self._scope.enter_context(acting_memo(self.model.policy))
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        self._scope.close()
+
+    def _on_training_end(self) -> None:
+        self._scope.close()

@@ -98,8 +98,8 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
             self.n_steps, self.observation_space, self.action_space, device=self.device,
             gamma=self.gamma, gae_lambda=self.gae_lambda, n_envs=self.n_envs)
 
-    def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
-                         rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
+    def _collect_rollouts(self, env: VecEnv, callback: BaseCallback,
+                          rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
         """Fill the buffer with ``n_rollout_steps`` steps per env (dropout off)."""
         assert isinstance(rollout_buffer, SequenceRolloutBuffer)
         assert self._last_obs is not None, "no previous observation"

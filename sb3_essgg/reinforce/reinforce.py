@@ -105,8 +105,8 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
                              device=self.device, gamma=self.gamma, n_envs=self.n_envs,
                              on_policy=self.on_policy)
 
-    def collect_rollouts(self, env: VecEnv, callback: BaseCallback,
-                         rollout_buffer: EpisodeBuffer, n_rollout_steps: int) -> bool:
+    def _collect_rollouts(self, env: VecEnv, callback: BaseCallback,
+                          rollout_buffer: EpisodeBuffer, n_rollout_steps: int) -> bool:
         """Step until ``n_episodes`` episodes are complete (``n_rollout_steps`` is ignored)."""
         assert self._last_obs is not None, "no previous observation"
         if (rollout_buffer.n_envs, rollout_buffer.buffer_size) != (env.num_envs,

@@ -7,9 +7,11 @@ The ``hyperparams/*.py`` files import their building blocks from here.
 """
 
 from sb3_essgg.zoo.blocks import (
+    ACTING_MEMO_CALLBACK,
     CACHED_VISION,
     METRICS_CALLBACK,
     MONITOR_KWARGS,
+    SB3_CALLBACKS,
     TABLE_8,
     env_kwargs,
     policy_kwargs,
@@ -17,6 +19,6 @@ from sb3_essgg.zoo.blocks import (
 from sb3_essgg.zoo.registration import ZOO_ALGOS, register_zoo
 from sb3_essgg.zoo.thesis import STEP_PENALTY, THESIS_TIMESTEPS, thesis_hyperparams
 
-__all__ = ["CACHED_VISION", "METRICS_CALLBACK", "MONITOR_KWARGS", "STEP_PENALTY", "TABLE_8",
-           "THESIS_TIMESTEPS", "ZOO_ALGOS", "env_kwargs", "policy_kwargs", "register_zoo",
-           "thesis_hyperparams"]
+__all__ = ["ACTING_MEMO_CALLBACK", "CACHED_VISION", "METRICS_CALLBACK", "MONITOR_KWARGS",
+           "SB3_CALLBACKS", "STEP_PENALTY", "TABLE_8", "THESIS_TIMESTEPS", "ZOO_ALGOS",
+           "env_kwargs", "policy_kwargs", "register_zoo", "thesis_hyperparams"]

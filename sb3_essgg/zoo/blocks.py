@@ -1,8 +1,8 @@
 """Shared building blocks of the rl-zoo hyperparams files in ``hyperparams/``.
 
 The zoo reads those ``.py`` files itself; they import from here so the common parts (the env
-block with the thesis values, the extractor policy kwargs, the vision wrapper and the metrics
-callback) are written once.
+block with the thesis values, the extractor policy kwargs, the vision wrapper and the
+callbacks) are written once.
 """
 
 from __future__ import annotations
@@ -15,6 +15,12 @@ from sb3_essgg.features import ESSGGExtractor
 CACHED_VISION = "sb3_essgg.features.vision_cache.CachedVisionWrapper"
 #: Callback logging ``info["episode_metrics"]`` as ``essgg/*`` TensorBoard scalars.
 METRICS_CALLBACK = "sb3_essgg.callbacks.EpisodeMetricsCallback"
+#: Callback turning the extractor's acting memo on for each rollout of SB3's algorithms
+#: (this project's algorithms turn it on themselves).
+ACTING_MEMO_CALLBACK = "sb3_essgg.callbacks.ActingMemoCallback"
+#: The ``"callback"`` list of the SB3-algorithm configs; the memo's first: rl-zoo calls the
+#: first callback's ``on_training_end`` however training ends, which closes the memo.
+SB3_CALLBACKS = [ACTING_MEMO_CALLBACK, METRICS_CALLBACK]
 #: Per-episode metrics the zoo's Monitor writes beside reward and length (``monitor.csv``,
 #: the zoo's plots, SB3's ``ep_info_buffer``): the env puts them in every step's info.
 MONITOR_KWARGS = {"info_keywords": ("node_recall", "edge_recall", "steps", "path_length",

@@ -1,6 +1,7 @@
 """Pieces shared by :class:`~sb3_essgg.recurrent_a2c.RecurrentA2C` and
-:class:`~sb3_essgg.reinforce.REINFORCE`: policy checks, memory-state bookkeeping, episode-metric
-logging, gradient clipping and save exclusions."""
+:class:`~sb3_essgg.reinforce.REINFORCE`: policy checks, memory-state bookkeeping, the acting
+memo's scope around each rollout collection, episode-metric logging, gradient clipping and save
+exclusions."""
 
 from __future__ import annotations
 
@@ -10,11 +11,15 @@ from typing import Any, ClassVar
 
 import numpy as np
 import torch
+from stable_baselines3.common.buffers import BaseBuffer
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.on_policy_algorithm import OnPolicyAlgorithm
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import obs_as_tensor, safe_mean
+from stable_baselines3.common.vec_env import VecEnv
 
 from sb3_essgg.common.sequence.type_aliases import SeqState
+from sb3_essgg.features.state_memo import acting_memo
 from sb3_essgg.policies import SequenceActorCriticPolicy
 
 #: The policy names every sequence algorithm offers; its ``policies.py`` defines each.
@@ -36,7 +41,9 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
 
     Subclasses set ``policy_aliases`` (from their ``policies.py``) and ``needs_critic``: whether
     the policy must have a value head (:class:`~sb3_essgg.policies.SequenceActorCriticPolicy`)
-    or must not (:class:`~sb3_essgg.policies.SequenceActorPolicy`).
+    or must not (:class:`~sb3_essgg.policies.SequenceActorPolicy`), and implement
+    :meth:`_collect_rollouts`, which :meth:`collect_rollouts` runs inside the extractor's
+    acting-memo scope (:func:`~sb3_essgg.features.state_memo.acting_memo`).
     """
 
     policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {}
@@ -55,6 +62,19 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
         self.policy = self.policy.to(self.device)
         self.rollout_buffer = self._make_buffer()
         self._init_sequence_state()
+
+    def collect_rollouts(self, env: VecEnv, callback: BaseCallback, rollout_buffer: BaseBuffer,
+                         n_rollout_steps: int) -> bool:
+        """:meth:`_collect_rollouts` with the policy's acting memo on: no weight changes while
+        a rollout is collected, so the graph encoders reuse what earlier steps computed; the
+        memo is emptied and off again when it returns or raises."""
+        with acting_memo(self.policy):
+            return self._collect_rollouts(env, callback, rollout_buffer, n_rollout_steps)
+
+    def _collect_rollouts(self, env: VecEnv, callback: BaseCallback, rollout_buffer: BaseBuffer,
+                          n_rollout_steps: int) -> bool:
+        """SB3's ``collect_rollouts``: fill ``rollout_buffer``; False if a callback stopped."""
+        raise NotImplementedError
 
     def _act(self, state: Any) -> tuple[torch.Tensor, ...]:
         """Policy on the last observations, no grad: ``(actions, values, log_probs, entropy,
