@@ -131,7 +131,11 @@ def _batch_steps(model: Any) -> int:
 
 def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> dict[str, Any]:
     """Time ``warmup`` + ``iterations`` learn iterations and the fwd+bwd limit."""
-    _, callback = model._setup_learn(10**9, None, reset_num_timesteps=True)
+    from sb3_essgg.callbacks import ActingMemoCallback
+
+    # SB3's algorithms act with the memo through the callback (as the zoo configs list it);
+    # this project's algorithms open it themselves, and it does nothing with acting_memo=False
+    _, callback = model._setup_learn(10**9, ActingMemoCallback(), reset_num_timesteps=True)
     callback.on_training_start(locals(), globals())
     rollout, update, steps, batch = [], [], 0, []
     extractor, policy = model.policy.features_extractor, model.policy
