@@ -7,7 +7,12 @@ import numpy as np
 import pytest
 
 import sb3_essgg  # noqa: F401
-from sb3_essgg.envs.explorer_obs import MAP_CHANNELS, SCALARS, ExplorerObservation
+from sb3_essgg.envs.explorer_obs import (
+    KITCHEN_SPAN_M,
+    MAP_CHANNELS,
+    SCALARS,
+    ExplorerObservation,
+)
 from sb3_essgg.envs.explorer_reward import RecallReward
 from sb3_essgg.envs.motion import AHEAD
 
@@ -124,6 +129,34 @@ def test_bad_arguments():
         ExplorerObservation(base, radius=0)
     with pytest.raises(ValueError, match="rho"):
         RecallReward(base, rho=-1)
+
+
+@pytest.mark.parametrize(("kwargs", "message"), [
+    (dict(view_depth=100_000), r"view_depth=100000: .* \[0, 40\] .*largest kitchen"),
+    (dict(view_depth=-1), r"view_depth=-1: .* \[0, 40\]"),
+    (dict(radius=41), r"radius=41: .* \[1, 40\]"),
+    (dict(radius=100_000), r"radius=100000: .* \[1, 40\]"),
+    (dict(radius=2.5), r"radius=2.5: expected a whole number"),
+    (dict(grid_size=0.01), r"grid_size=0.01: .* \[0.15625, 1\]"),
+    (dict(grid_size=float("inf")), r"grid_size=inf"),
+    (dict(grid_size=0.5, radius=21), r"radius=21: .* \[1, 20\]"),  # 20 cells of 0.5 m
+])
+def test_sizes_are_bounded_with_a_named_error(kwargs, message):
+    base = gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False)
+    with pytest.raises(ValueError, match=message):
+        ExplorerObservation(base, **kwargs)
+
+
+def test_the_largest_allowed_sizes_cover_the_largest_kitchen():
+    from sb3_essgg.scenes.catalog import list_scenes, load_scene
+
+    spans = [np.ptp(np.concatenate([s.grid_xz, s.positions[:, [0, 2]]]), axis=0).max()
+             for s in map(load_scene, list_scenes())]
+    assert 7.5 < max(spans) <= KITCHEN_SPAN_M  # FloorPlan7 / 9 / 13 exceed ±4 m
+    env = ExplorerObservation(gym.make("ESSGG-v0", scenes="FloorPlan7", observe_rgb=False),
+                              radius=40, view_depth=40)
+    obs, _ = env.reset(seed=0)
+    assert obs["map"].shape == (len(MAP_CHANNELS), 81, 81) and env.observation_space.contains(obs)
 
 
 def test_recall_reward_sums_to_recall_gain():

@@ -32,6 +32,8 @@ Observation ``Dict``:
 
 from __future__ import annotations
 
+import math
+import numbers
 from typing import Any
 
 import gymnasium as gym
@@ -46,8 +48,25 @@ SCALARS = ("t_frac", "gssg_nodes", "seen_frac", "underseen", "move_ok", "pose_re
 N_LAST_ACTIONS = 16
 #: Half-size of the allocentric memory in cells (covers ±16 m from the start: every kitchen).
 WORLD_RADIUS = 64
+#: Metres a map or view cone needs to cover the largest shipped kitchen from any cell of it:
+#: FloorPlan9's objects span 9.25 m, FloorPlan7's reachable grid 7.5 m (FloorPlan13's 6.25 m);
+#: rounded up. Bounds ``radius`` and ``view_depth`` (40 cells on the 0.25 m grid).
+KITCHEN_SPAN_M = 10.0
+#: Coarsest map cell accepted (m): the env moves 0.25 m a step.
+MAX_GRID_SIZE = 1.0
 SEEN = 0.8
 _IN_VIEW_CAP, _SEEN_CAP = 4.0, 3.0
+
+
+def _check_cells(name: str, value: Any, low: int, high: int, why: str) -> int:
+    """``value`` as an int in [low, high], or a ValueError naming ``name``, the range and
+    ``why`` it is bounded."""
+    if (isinstance(value, bool) or not isinstance(value, numbers.Real)
+            or not math.isfinite(value) or value != int(value)
+            or not low <= int(value) <= high):
+        raise ValueError(f"{name}={value!r}: expected a whole number of cells in "
+                         f"[{low}, {high}] ({why})")
+    return int(value)
 
 
 def _heading_of(pose: np.ndarray) -> int:
@@ -86,10 +105,16 @@ class ExplorerObservation(gym.ObservationWrapper):
 
     Args:
         env: an ``ESSGG-v0`` env (any wrapper around it).
-        radius: R, the map is (C, 2R + 1, 2R + 1); 16 cells = ±4 m around the agent.
+        radius: R, the map is (C, 2R + 1, 2R + 1); 16 cells = ±4 m around the agent. At most
+            :data:`KITCHEN_SPAN_M` (40 cells on the 0.25 m grid): a larger map shows only cells
+            outside every kitchen.
         view_depth: depth of the ``in_view`` cone in cells (AI2-THOR's visibility distance is
-            1.5 m = 6 cells).
-        grid_size: the motion grid's spacing in metres (the env's 0.25 m step).
+            1.5 m = 6 cells); at most :data:`KITCHEN_SPAN_M`, like ``radius``.
+        grid_size: the motion grid's spacing in metres (the env's 0.25 m step), in
+            [``KITCHEN_SPAN_M / WORLD_RADIUS``, :data:`MAX_GRID_SIZE`]: finer cells would not
+            fit the largest kitchen in the memory.
+
+    Bad arguments raise a ValueError naming the argument and its allowed range.
 
     The episode length cap for ``t / max_steps`` is the env's ``max_steps`` setting.
     """
@@ -97,18 +122,23 @@ class ExplorerObservation(gym.ObservationWrapper):
     def __init__(self, env: gym.Env, radius: int = 16, view_depth: int = 6,
                  grid_size: float = 0.25) -> None:
         super().__init__(env)
-        if not 1 <= int(radius) < WORLD_RADIUS:
-            raise ValueError(f"radius={radius!r}: expected an integer in [1, {WORLD_RADIUS})")
-        if int(view_depth) < 0:
-            raise ValueError(f"view_depth={view_depth!r}: expected ≥ 0")
+        finest = KITCHEN_SPAN_M / WORLD_RADIUS
+        if (isinstance(grid_size, bool) or not isinstance(grid_size, numbers.Real)
+                or not finest <= grid_size <= MAX_GRID_SIZE):
+            raise ValueError(f"grid_size={grid_size!r}: expected the motion step in metres, in "
+                             f"[{finest:g}, {MAX_GRID_SIZE:g}] (ESSGG-v0 moves 0.25 m; finer "
+                             f"cells would not fit a {KITCHEN_SPAN_M:g} m kitchen in the "
+                             f"{WORLD_RADIUS}-cell memory)")
+        self.grid_size = float(grid_size)
+        cap = min(WORLD_RADIUS, math.ceil(KITCHEN_SPAN_M / self.grid_size))
+        why = (f"{cap} cells of {self.grid_size:g} m cover the largest kitchen, "
+               f"{KITCHEN_SPAN_M:g} m, from any cell of it")
+        self.radius = _check_cells("radius", radius, 1, cap, why)
+        self.view_depth = _check_cells("view_depth", view_depth, 0, cap, why)
         for key in ("pose", "gssg_node_features", "gssg_node_mask", "last_action"):
             if key not in env.observation_space.spaces:
                 raise ValueError(f"ExplorerObservation needs the observation key {key!r}; "
                                  f"the env has {sorted(env.observation_space.spaces)}")
-        self.radius, self.view_depth = int(radius), int(view_depth)
-        if not float(grid_size) > 0:
-            raise ValueError(f"grid_size={grid_size!r}: expected a positive number of metres")
-        self.grid_size = float(grid_size)
         self.max_steps = int(env.unwrapped.max_steps)
         s = 2 * self.radius + 1
         self.observation_space = spaces.Dict({
