@@ -61,11 +61,12 @@ def make_eval_env(config: dict[str, Any], **overrides: Any) -> gym.Env:
     return wrapper(env) if wrapper is not None else env
 
 
-def check_compatible(model: Any, env: gym.Env, config: dict[str, Any],
-                     allow_visibility_change: bool = False) -> None:
-    """Refuse an env whose observations the checkpoint cannot read, or (unless allowed) whose
-    ``visibility_update`` differs from training; the message says what differs."""
-    trained, given = model.observation_space, env.observation_space
+def space_differences(trained: gym.Space, given: gym.Space) -> list[str]:
+    """One short line per difference between a checkpoint's space and an env's (per key of a
+    Dict space; Boxes by shape, dtype and bounds range, not their bound arrays); [] if equal."""
+    if not (isinstance(trained, gym.spaces.Dict) and isinstance(given, gym.spaces.Dict)):
+        return [] if trained == given else [
+            f"  checkpoint {describe_space(trained)}, env {describe_space(given)}"]
     problems = []
     for key in sorted(set(trained.spaces) | set(given.spaces)):
         a, b = trained.spaces.get(key), given.spaces.get(key)
@@ -74,16 +75,33 @@ def check_compatible(model: Any, env: gym.Env, config: dict[str, Any],
         elif a != b:
             problems.append(f"  {key!r}: checkpoint {describe_space(a)}, "
                             f"env {describe_space(b)}")
+    return problems
+
+
+#: What makes two ESSGG-v0 observation spaces differ.
+_OBSERVATION_CAUSES = ("capacities max_nodes/max_edges, image_size, observe_rgb or the vision "
+                       "wrapper")
+
+
+def _first_lines(lines: list[str], n: int = 8) -> str:
+    return "\n".join(lines[:n] + ([f"  … and {len(lines) - n} more"] if len(lines) > n else []))
+
+
+def check_compatible(model: Any, env: gym.Env, config: dict[str, Any],
+                     allow_visibility_change: bool = False,
+                     source: str | Path | None = None) -> None:
+    """Refuse an env whose observations the checkpoint (file ``source``, named in the
+    message) cannot read, or (unless allowed) whose ``visibility_update`` differs from
+    training; the message says what differs."""
+    where = "checkpoint" if source is None else f"checkpoint {str(source)!r}"
+    problems = space_differences(model.observation_space, env.observation_space)
     if problems:
-        shown = problems[:8] + ([f"  … and {len(problems) - 8} more"] if len(problems) > 8
-                                else [])
-        raise ValueError("checkpoint and env observations differ (capacities max_nodes/"
-                         "max_edges, image_size, observe_rgb or the vision wrapper):\n"
-                         + "\n".join(shown))
+        raise ValueError(f"{where} and env observations differ ({_OBSERVATION_CAUSES}):\n"
+                         + _first_lines(problems))
     mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
     now = env.unwrapped.visibility_update
     if mode != now and not allow_visibility_change:
-        raise ValueError(f"checkpoint was trained with visibility_update={mode!r}, env uses "
+        raise ValueError(f"{where} was trained with visibility_update={mode!r}, env uses "
                          f"{now!r}; pass --allow-visibility-change to evaluate it anyway")
 
 
@@ -114,16 +132,21 @@ def load_model(algo: str, folder: str | Path, exp_id: int = 0, load_best: bool =
     return (load_checkpoint(ALGOS[algo], path, device=device), training_config(run), path)
 
 
-def load_checkpoint(algo_class: Any, path: str | Path, device: str = "cpu") -> Any:
-    """``algo_class.load(path)`` after checking the zip, without re-reading an imitation
-    ``pretrained_encoder``.
+def load_checkpoint(algo_class: Any, path: str | Path, device: str = "cpu",
+                    env: gym.Env | Any | None = None) -> Any:
+    """``algo_class.load(path, env=env)`` after checking the zip, without re-reading an
+    imitation ``pretrained_encoder``.
 
     The zip must be whole (every member passes its CRC-32 check) and hold an SB3 ``data``
-    member saved by ``algo_class`` (:func:`check_saved_class`), else a ValueError names the file
-    and what is wrong. A model warm-started with ``ESSGGExtractor(pretrained_encoder=FILE)``
-    keeps FILE in its saved ``policy_kwargs``; SB3 would rebuild the extractor from it (and fail
-    once FILE has moved) only for the saved weights to overwrite it. The kwarg is dropped for
-    loading.
+    member saved by ``algo_class`` (:func:`check_saved_class`); ``env`` (optional, a Gym env or
+    VecEnv) must have the saved observation and action spaces; the saved weights must fit the
+    policy rebuilt from the saved ``policy_kwargs`` (not so after architecture changes of the
+    code). Else a ValueError names the file and what differs (spaces by key, weights by
+    parameter name and shape) in a few lines.
+
+    A model warm-started with ``ESSGGExtractor(pretrained_encoder=FILE)`` keeps FILE in its
+    saved ``policy_kwargs``; SB3 would rebuild the extractor from it (and fail once FILE has
+    moved) only for the saved weights to overwrite it. The kwarg is dropped for loading.
     """
     import zipfile
     import zlib
@@ -155,7 +178,43 @@ def load_checkpoint(algo_class: Any, path: str | Path, device: str = "cpu") -> A
     if fe_kwargs.get("pretrained_encoder"):
         custom["policy_kwargs"] = {**kwargs, "features_extractor_kwargs": {
             **fe_kwargs, "pretrained_encoder": None}}
-    return algo_class.load(path, device=device, custom_objects=custom)
+    if env is not None:
+        env = algo_class._wrap_env(env, data.get("verbose", 0))  # as load does before it checks
+        for what in ("observation", "action"):
+            problems = space_differences(data[f"{what}_space"], getattr(env, f"{what}_space"))
+            if problems:
+                why = f" ({_OBSERVATION_CAUSES})" if what == "observation" else ""
+                raise ValueError(f"{where} and env {what} spaces differ{why}:\n"
+                                 + _first_lines(problems))
+    try:
+        return algo_class.load(path, env=env, device=device, custom_objects=custom)
+    except RuntimeError:
+        problems = weight_differences(path, {**data, **custom})
+        if not problems:
+            raise
+        # from None: torch's message lists every parameter, the lines here say it shortly
+        raise ValueError(f"{where}: its weights do not fit the policy built from its saved "
+                         "policy_kwargs (saved by another version of the code?); load it with "
+                         "that version or retrain:\n" + _first_lines(problems)) from None
+
+
+def weight_differences(path: str | Path, data: dict[str, Any]) -> list[str]:
+    """One line per policy parameter whose saved shape (zip ``path``) differs from the
+    policy that ``data`` (the zip's deserialised ``data``) builds, or that only one has."""
+    import torch
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    _, params, _ = load_from_zip_file(path, device="cpu", print_system_info=False)
+    policy = data["policy_class"](data["observation_space"], data["action_space"],
+                                  lambda _: 0.0, **(data.get("policy_kwargs") or {}))
+    shapes = {k: tuple(v.shape) for k, v in policy.state_dict().items()
+              if isinstance(v, torch.Tensor)}
+    saved = {k: tuple(v.shape) for k, v in (params or {}).get("policy", {}).items()}
+    lines = [f"  {k!r}: {saved[k]} in the file, {shapes[k]} in the policy"
+             for k in shapes if k in saved and saved[k] != shapes[k]]
+    lines += [f"  {k!r} only in the policy" for k in shapes if k not in saved]
+    lines += [f"  {k!r} only in the file" for k in saved if k not in shapes]
+    return lines
 
 
 def _saved_attributes(algo_class: Any, policy: Any) -> set[str] | None:

@@ -164,7 +164,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         agents: list[tuple[str, Any, gym.Env]] = []
         if args.algo:
             env = make_eval_env(config, **overrides)
-            check_compatible(model, env, config, args.allow_visibility_change)
+            check_compatible(model, env, config, args.allow_visibility_change, source=path)
             agents.append((args.algo, model, env))
         else:
             if args.agent == "frontier":
