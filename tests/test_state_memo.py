@@ -8,6 +8,7 @@ rollout collections that enter the scope: tests/test_acting_memo_rollouts.py."""
 from __future__ import annotations
 
 import copy
+import gc
 import pickle
 
 import gymnasium as gym
@@ -22,6 +23,7 @@ from sb3_essgg.features.graph_encoder import GraphEncoder
 from sb3_essgg.features.state_memo import (
     NodeStateMemo,
     acting_memo,
+    close_acting_memo,
     input_keys,
     neighbourhood_keys,
 )
@@ -220,6 +222,20 @@ def test_a_scope_starts_and_ends_empty_even_on_exceptions(walks):
         _acting(enc, walks[:4])
         assert not is_empty(enc.memo)
         raise RuntimeError("env failed")
+    assert not enc.memo.active and is_empty(enc.memo)
+
+
+def test_a_stale_scope_does_not_close_a_newer_one(walks):
+    enc = _encoder(True)
+    stale = acting_memo(enc)  # left open, as by an exception that skipped its exit
+    stale.__enter__()
+    close_acting_memo(enc)
+    assert not enc.memo.active
+    with acting_memo(enc):
+        _acting(enc, walks[:4])
+        del stale  # finalised by the garbage collector, at whatever point
+        gc.collect()
+        assert enc.memo.active and enc.memo.graphs
     assert not enc.memo.active and is_empty(enc.memo)
 
 

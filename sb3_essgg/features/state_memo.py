@@ -123,21 +123,29 @@ class NodeStateMemo:
     functions of those rows (an HGT layer's key/query/value projection, the edge projection's
     node part), computed once per row, and :meth:`constant` functions of the weights only.
     ``hits`` counts the graph vectors and node states taken from an earlier call instead of
-    computed, since the memo was built (a diagnostic; never reset)."""
+    computed, since the memo was built (a diagnostic: scopes do not reset it, copies start
+    at 0)."""
 
     def __init__(self) -> None:
         self.active = False
+        self.owner: object | None = None
         self.hits = 0
         self.clear()
 
-    def open(self) -> None:
-        """Start serving, empty (the weights must stay fixed until :meth:`close`)."""
+    def open(self) -> object:
+        """Start serving, empty (the weights must stay fixed until :meth:`close`); returns
+        this opening's token for :meth:`close`."""
         self.clear()
-        self.active = True
+        self.active, self.owner = True, object()
+        return self.owner
 
-    def close(self) -> None:
-        """Stop serving and forget everything."""
-        self.active = False
+    def close(self, owner: object | None = None) -> None:
+        """Stop serving and forget everything; with ``owner`` (a token of :meth:`open`) only
+        if that opening is still the current one: a stale scope (left open by an exception,
+        finalised later by the garbage collector) must not close a newer scope's memo."""
+        if owner is not None and owner is not self.owner:
+            return
+        self.active, self.owner = False, None
         self.clear()
 
     def clear(self, n_layers: int = 0) -> None:
@@ -152,11 +160,10 @@ class NodeStateMemo:
         self.graphs: dict[bytes, Tensor] = {}  # whole-graph vectors (2·hidden,) by graph key
 
     def __getstate__(self) -> dict:  # copies and pickles start closed and empty
-        return {"hits": self.hits}
+        return {}
 
     def __setstate__(self, state: dict) -> None:
         self.__init__()
-        self.hits = state.get("hits", 0)
 
     def prepare(self, n_layers: int) -> None:
         """Start afresh past the size limits or for another number of layers."""
@@ -214,14 +221,12 @@ def acting_memo(module: nn.Module) -> Iterator[list[NodeStateMemo]]:
     it: one rollout collection. The memos start empty and are emptied and turned off on
     exit, also on exceptions. A memo already in a scope (nested use) is left to that scope.
     Yields the memos opened here."""
-    opened = [memo for memo in memos_of(module) if not memo.active]
-    for memo in opened:
-        memo.open()
+    opened = [(memo, memo.open()) for memo in memos_of(module) if not memo.active]
     try:
-        yield opened
+        yield [memo for memo, _ in opened]
     finally:
-        for memo in opened:
-            memo.close()
+        for memo, owner in opened:
+            memo.close(owner)
 
 
 def close_acting_memo(module: nn.Module) -> None:
