@@ -1,9 +1,9 @@
 """The acting memo's scope in training (sb3_essgg/features/state_memo.py): the rollout
-collection of RecurrentA2C and REINFORCE enters it and SB3's A2C enters it through
-ActingMemoCallback (the memo serves there: hits are counted, and the rollout equals one
-computed without the memo); it is empty and off after each collection, also when the collection
-raises; outside it (``predict`` after a ``param.data`` write) the memo never serves; the zoo's
-SB3 configs list the callback first."""
+collection of RecurrentA2C and REINFORCE enters it, SB3's A2C and sb3-contrib's RecurrentPPO
+enter it through ActingMemoCallback (the memo serves there: hits are counted, and the rollout
+equals one computed without the memo); it is empty and off after each collection, also when
+the collection raises; outside it (``predict`` after a ``param.data`` write) the memo never
+serves; the zoo's SB3 configs list the callback first."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import copy
 import pytest
 import torch
 from rl_zoo3.utils import get_callback_list
+from sb3_contrib import RecurrentPPO
 from stable_baselines3 import A2C
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
@@ -40,10 +41,14 @@ def _env():
 def _model(algo: str, memo: bool = True):
     """A tiny model of ``algo`` (its extractor's ``acting_memo=memo``) on two FloorPlan4 envs."""
     extractor = dict(EXTRACTOR, acting_memo=memo)
+    sb3 = dict(features_extractor_class=ESSGGExtractor, features_extractor_kwargs=extractor,
+               net_arch=[16])
     if algo == "a2c":
         return A2C("MultiInputPolicy", _env(), n_steps=8, seed=0, device="cpu",
-                   policy_kwargs=dict(features_extractor_class=ESSGGExtractor,
-                                      features_extractor_kwargs=extractor, net_arch=[16]))
+                   policy_kwargs=sb3)
+    if algo == "recurrent_ppo":
+        return RecurrentPPO("MultiInputLstmPolicy", _env(), n_steps=8, batch_size=16, seed=0,
+                            device="cpu", policy_kwargs=dict(sb3, lstm_hidden_size=16))
     sequence = dict(sequence_model="lstm", hidden_dim=16, n_layers=1, trunk_arch=[16],
                     features_extractor_kwargs=extractor)
     if algo == "recurrent_a2c":
@@ -79,14 +84,14 @@ def _acted(algo: str, buffer) -> dict[str, torch.Tensor]:
             "actions": torch.as_tensor(buffer.actions)}
 
 
-@pytest.mark.parametrize("algo", ["recurrent_a2c", "reinforce", "a2c"])
+@pytest.mark.parametrize("algo", ["recurrent_a2c", "reinforce", "a2c", "recurrent_ppo"])
 def test_a_rollout_collection_serves_from_the_memo_and_equals_a_fresh_one(algo):
+    sb3 = algo in ("a2c", "recurrent_ppo")  # SB3's algorithms: through the callback
     model = _model(algo)
-    callback = ActingMemoCallback() if algo == "a2c" else None
-    acted = _acted(algo, copy.deepcopy(_collect(model, callback)))
+    acted = _acted(algo, copy.deepcopy(_collect(model, ActingMemoCallback() if sb3 else None)))
     assert _hits(model) > 0 and _all_closed(model)
     fresh = _model(algo, memo=False)
-    want = _acted(algo, _collect(fresh, ActingMemoCallback() if algo == "a2c" else None))
+    want = _acted(algo, _collect(fresh, ActingMemoCallback() if sb3 else None))
     assert _hits(fresh) == 0
     for key, value in want.items():
         torch.testing.assert_close(acted[key], value, **TOL)
