@@ -12,8 +12,8 @@ from typing import Any
 
 from sb3_essgg.zoo.blocks import (
     CACHED_VISION,
-    METRICS_CALLBACK,
     MONITOR_KWARGS,
+    SB3_CALLBACKS,
     TABLE_8,
     env_kwargs,
     policy_kwargs,
@@ -53,7 +53,7 @@ def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, wi
         **TABLE_8,
         "policy_kwargs": policy_kwargs(vision, graph_hidden=graph_hidden, width=width, **extra),
         "env_kwargs": env_kwargs(step_penalty=0.014, observe_rgb=vision == "finetune"),
-        "callback": METRICS_CALLBACK,
+        "callback": SB3_CALLBACKS,  # the acting memo opens per rollout
         "monitor_kwargs": MONITOR_KWARGS,
     }
     if vision == "cached":
