@@ -127,15 +127,14 @@ def test_storage_settings_and_redaction(tmp_path):
         make_storage(url, heartbeat_interval=5, grace_period=5)
     with pytest.raises(ValueError, match="--heartbeat-interval"):
         make_storage(url, heartbeat_interval=0)
-    with pytest.raises(ImportError, match=r"\[postgres\].*psycopg"):
-        make_storage("postgresql+psycopg://u:secret@localhost/db")
     assert redact("postgresql+psycopg://u:secret@host:5432/db") == \
         "postgresql+psycopg://u:***@host:5432/db"
 
 
 def test_storage_opening_waits_out_a_schema_race(tmp_path, monkeypatch):
     """A worker creating a fresh database's tables makes a second opener fail with ``table
-    alembic_version already exists`` (seen in CI); both openers retry until it is complete."""
+    alembic_version already exists`` (seen in CI; PostgreSQL: ``DuplicateTable``, a
+    ProgrammingError); both openers retry until it is complete."""
     url = f"sqlite:///{tmp_path}/s.db"
     make_storage(url)
     calls = []
@@ -143,9 +142,10 @@ def test_storage_opening_waits_out_a_schema_race(tmp_path, monkeypatch):
 
     def racing(*args, **kwargs):
         calls.append(args[0])
-        if len(calls) % 2:  # every first attempt loses the race
-            raise sqlalchemy.exc.OperationalError("CREATE TABLE alembic_version", {},
-                                                  Exception("already exists"))
+        if len(calls) % 2:  # every first attempt loses the race, as in sqlite then PostgreSQL
+            error = (sqlalchemy.exc.OperationalError if len(calls) == 1
+                     else sqlalchemy.exc.ProgrammingError)
+            raise error("CREATE TABLE studies", {}, Exception("already exists"))
         return real(*args, **kwargs)
 
     monkeypatch.setattr(storage_mod, "RDBStorage", racing)

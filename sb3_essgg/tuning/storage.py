@@ -3,7 +3,8 @@ heartbeats, so a worker killed mid-trial leaves a FAIL trial (optionally retried
 trial RUNNING forever; or the zoo's journal file (``*.log``).
 
 Optuna's RDB storage is the distributed engine: workers on one URL share the study, trial
-numbers come from the database, and every worker sees every result.
+numbers come from the database, and every worker sees every result. A URL that cannot be opened
+fails first, with a :class:`StorageURLError` naming it (password masked) and the fix.
 """
 
 from __future__ import annotations
@@ -23,6 +24,14 @@ from optuna.storages import BaseStorage, RDBStorage, RetryHeartbeatStaleTrialCal
 DEFAULT_SQLITE = "optuna/essgg.db"
 #: sqlite waits this long (s) for a lock held by another worker before failing.
 SQLITE_TIMEOUT_S = 60
+#: What a --storage value may be (for error messages).
+EXPECTED = ("sqlite:///PATH, postgresql+psycopg://USER:PASSWORD@HOST:PORT/DB or a journal file "
+            "ending in .log")
+
+
+class StorageURLError(ValueError):
+    """A ``--storage`` URL that cannot be opened; the one-line message names the URL (password
+    masked), the reason and the fix."""
 
 
 def default_storage_url(log_folder: str | Path) -> str:
@@ -65,14 +74,44 @@ def make_storage(url: str, heartbeat_interval: int = 60, grace_period: int | Non
         if path and path != ":memory:":
             Path(path).parent.mkdir(parents=True, exist_ok=True)
         engine_kwargs = {"connect_args": {"timeout": SQLITE_TIMEOUT_S}}
+    check_url(url, engine_kwargs)
+    return _rdb_storage(url, engine_kwargs, heartbeat_interval, grace, max_retry)
+
+
+def check_url(url: str, engine_kwargs: dict | None = None) -> None:
+    """Open and close one connection to ``url``, so that a bad URL fails here with a
+    :class:`StorageURLError` rather than deep inside Optuna as a SQLAlchemy traceback.
+
+    :raises StorageURLError: unparsable URL, unknown dialect, driver not installed, or no
+        connection (server down, unknown host, database or user, wrong password).
+    """
+    shown = f"--storage {redact(url)!r}"
     try:
-        return _rdb_storage(url, engine_kwargs, heartbeat_interval, grace, max_retry)
+        engine = sqlalchemy.create_engine(url, **(engine_kwargs or {}))
+    except sqlalchemy.exc.NoSuchModuleError:
+        dialect = url.partition("://")[0]
+        raise StorageURLError(f"{shown}: unknown database type {dialect!r}; expected "
+                              f"{EXPECTED}") from None
+    except sqlalchemy.exc.ArgumentError:
+        raise StorageURLError(f"{shown}: not a database URL; expected {EXPECTED}") from None
     except ImportError as e:
-        driver = getattr(e.__cause__, "name", None) or getattr(e, "name", None)
-        raise ImportError(
-            f"--storage {redact(url)!r} needs the database driver {driver!r}: for PostgreSQL "
-            "install the extra (pip install -e '.[postgres]') and write the URL as "
-            "postgresql+psycopg://USER:PASSWORD@HOST:PORT/DB") from e
+        raise StorageURLError(
+            f"{shown} needs the database driver {e.name!r}, which is not installed: for "
+            "PostgreSQL install the extra (pip install -e '.[postgres]') and write the URL as "
+            "postgresql+psycopg://USER:PASSWORD@HOST:PORT/DB") from None
+    try:
+        with engine.connect():
+            pass
+    except sqlalchemy.exc.OperationalError as e:
+        # the driver's first line says which (refused, unknown host, no such database, auth)
+        reason = (str(e.orig).strip() or type(e.orig).__name__).splitlines()[0]
+        fix = ("check that the path names a file in an existing, writable folder"
+               if engine.name == "sqlite" else "start the database server or fix the host, "
+               "port, user, password or database name in the URL (a PostgreSQL database is "
+               "made with createdb)")
+        raise StorageURLError(f"{shown}: cannot connect ({reason}); {fix}") from None
+    finally:
+        engine.dispose()
 
 
 def _rdb_storage(url: str, engine_kwargs: dict, heartbeat_interval: int, grace: int,
@@ -91,13 +130,15 @@ def _racing_schema(make: Callable[[], RDBStorage], attempts: int = 5) -> RDBStor
     """``make()``, retried while another process is creating the database's schema.
 
     Opening an RDB storage creates its tables when they are missing; two processes opening a
-    fresh database together race there and the loser gets ``table ... already exists``. It
-    finds the schema complete on the next attempt.
+    fresh database together race there and the loser gets ``table ... already exists``
+    (sqlite: OperationalError; PostgreSQL: ProgrammingError ``DuplicateTable`` or an
+    IntegrityError on its catalog). It finds the schema complete on the next attempt.
     """
     for attempt in range(attempts):
         try:
             return make()
-        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.OperationalError):
+        except (sqlalchemy.exc.IntegrityError, sqlalchemy.exc.OperationalError,
+                sqlalchemy.exc.ProgrammingError):
             if attempt == attempts - 1:
                 raise
             time.sleep(0.5 + random.random())
@@ -114,5 +155,6 @@ def open_study_storage(url: str) -> BaseStorage:
         path = url.removeprefix("sqlite:///")
         if not Path(path).is_file():
             raise FileNotFoundError(f"--storage {url!r}: no such sqlite file {path!r}")
+    check_url(url)
     # a report may open the database while a worker is still creating it
     return _racing_schema(lambda: RDBStorage(url))
