@@ -135,7 +135,9 @@ def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
     if backend == "ray":
         import ray
 
-        # Without an address Ray starts a local cluster of --workers CPUs.
+        # --address, else RAY_ADDRESS (ray.init reads it too, and then refuses num_cpus);
+        # with neither Ray starts a local cluster of --workers CPUs.
+        address = address or os.environ.get("RAY_ADDRESS") or None
         ray.init(address=address, num_cpus=None if address else max(1, workers),
                  ignore_reinit_error=True, include_dashboard=False,
                  runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}})
@@ -174,7 +176,8 @@ def _parser() -> argparse.ArgumentParser:
                    help="start every run's extractor from this encoder.pt (thesis 6.4.2)")
     p.add_argument("--workers", type=int, default=1, help="local worker processes")
     p.add_argument("--backend", choices=("local", "ray"), default="local")
-    p.add_argument("--address", help="Ray cluster address (e.g. auto); default: start one")
+    p.add_argument("--address", help="Ray cluster address (e.g. auto or HOST:6379); default: "
+                   "$RAY_ADDRESS, else start a local one")
     p.add_argument("--shard", help="run only part i/n of the run list (job arrays)")
     p.add_argument("--no-report", action="store_true", help="skip the report at the end")
     return p
