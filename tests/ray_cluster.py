@@ -58,7 +58,9 @@ class LocalRayCluster:
     Drivers connect to ``address`` (127.0.0.1) with ``env``. The nodes advertise the machine's
     own IP, not 127.0.0.1: Ray replaces a loopback ``--node-ip-address``, and a worker node in
     its loopback-only mode (``RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER=0``) refuses to start
-    ("Multi-node Ray clusters are not supported on Windows and OSX").
+    ("Multi-node Ray clusters are not supported on Windows and OSX"). So start it in a network
+    namespace of its own (``unshare --net``; ``tests/test_ablation_ray.py`` does), where the
+    loopback device is the machine's only address.
 
     :param cpus: ``--num-cpus`` of each node started.
     :param env: extra environment of every node (and so of the workers), e.g. ``PYTHONPATH``.

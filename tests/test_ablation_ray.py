@@ -1,11 +1,17 @@
 """The ablation runner on a Ray cluster of two nodes on this machine (``ray start --head`` and
 ``ray start --address``, one CPU each): the node running a run is killed mid-run, Ray retries
 the task on the other node, the run resumes from its folder, and the report equals the local
-backend's."""
+backend's.
+
+Ray's nodes advertise and listen on the machine's own address, not only on 127.0.0.1, so the
+cluster runs in a private network namespace (``unshare --net`` with only the loopback device up):
+the test re-runs itself there, and no packet of it can leave the machine.
+"""
 
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 import time
@@ -70,8 +76,34 @@ def wait_for(condition, what: str, timeout_s: float, *alive: subprocess.Popen) -
         time.sleep(0.1)
 
 
-def test_node_killed_mid_run_resumes_and_the_report_equals_the_local_one(tmp_path):
+#: Set in the private network namespace the test re-runs itself in.
+IN_PRIVATE_NETWORK = "ESSGG_TEST_PRIVATE_NETWORK"
+
+
+def rerun_in_private_network(test_id: str, tmp_path: Path) -> None:
+    """Run ``test_id`` again with pytest in a new network namespace holding only ``lo``
+    (needs root, as CI has; elsewhere the test is skipped, and under ``CI=true`` it fails)."""
+    probe = subprocess.run(["unshare", "--net", "true"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        reason = f"no private network namespace for the Ray cluster: {probe.stderr.strip()}"
+        if os.environ.get("CI") == "true":
+            pytest.fail(reason)
+        pytest.skip(reason)
+    script = 'ip link set lo up && exec "$0" "$@"'
+    proc = subprocess.run(
+        ["unshare", "--net", "sh", "-c", script, sys.executable, "-m", "pytest", test_id, "-q",
+         "-p", "no:cacheprovider", "--basetemp", str(tmp_path / "inner")],
+        cwd=ROOT, env={**os.environ, IN_PRIVATE_NETWORK: "1"}, capture_output=True, text=True,
+        timeout=600)
+    assert proc.returncode == 0, (proc.stdout + proc.stderr)[-6000:]
+    assert re.search(r"^1 passed", proc.stdout, re.M), proc.stdout[-2000:]
+
+
+def test_node_killed_mid_run_resumes_and_the_report_equals_the_local_one(tmp_path, request):
     pytest.importorskip("ray")
+    if os.environ.get(IN_PRIVATE_NETWORK) != "1":
+        rerun_in_private_network(request.node.nodeid, tmp_path)
+        return
     preset = tiny_preset(tmp_path / "tiny.yml")
     env = {**os.environ, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
            "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")])}
