@@ -15,7 +15,7 @@ Every batch also gets ``ops_forward`` / ``ops_forward_backward``: the number of 
 dispatched by one call (counted with a ``TorchDispatchMode``; views included), with the
 ``top_ops`` of the forward. Unlike the timings they do not depend on the machine's load, and at
 small batches (acting) the time per step is roughly proportional to them — the number to bring
-down for issue 15.
+down.
 
 ``--compile`` times ``torch.compile(model, dynamic=True)`` (inductor) instead of the eager model
 and adds ``compile_s``, the first batch-1 call's time (compilation); ``--no-dedupe`` turns the

@@ -18,7 +18,7 @@ backward of the same model on the last update's batch (no env, no acting, no opt
 update, limit) with ``ratio_bound_acting_forward`` = limit ÷ (limit + acting forward): the best
 ratio a design that encodes each step once to act and again to learn can reach;
 ``thesis_protocol_min`` = 266k steps (1000 macro-episodes × 10 kitchens) ÷ ``steps_per_s``
-(target ≤ 30 with cached vision) and ``peak_rss_mb``. Issue 15's terms: ``model_work_ms_per_step``
+(target ≤ 30 with cached vision) and ``peak_rss_mb``. The cost terms: ``model_work_ms_per_step``
 = the whole policy's acting forward per env step (``ms_per_step.acting_policy``) + the
 update's forward + backward share (``limit_fwd_bwd`` × ``trained_steps_fraction``, the steps
 trained per step acted: below 1 for REINFORCE with several envs, which drops the episodes still
@@ -187,7 +187,7 @@ def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> d
     limit = _batch_steps(model) / float(np.median(fb))
     act_ms = 1e3 * timed_s["extractor"] / steps
     policy_act_ms = 1e3 * timed_s["policy"] / steps
-    # issue 15's model work: the necessary arithmetic per env step = acting forward + the
+    # the model work: the necessary arithmetic per env step = acting forward + the
     # update's forward + backward share; everything else (env, buffers, Python, SB3) is overhead.
     # The share is per *trained* step: REINFORCE drops the episodes still running at an update
     # (several envs), so fewer steps are trained than acted.
