@@ -70,3 +70,22 @@ def test_extractor_uses_cached_features(tmp_path):
     assert ext(batch).shape == (1, 1568)
     with pytest.raises(ValueError, match="CachedVisionWrapper"):
         ESSGGExtractor(env.unwrapped.observation_space, vision="cached")
+
+
+def test_a_build_is_announced_with_its_cost_and_weights_and_a_cached_one_is_not(tmp_path,
+                                                                                 monkeypatch):
+    from sb3_essgg.features import vision_cache
+
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})
+    with pytest.warns(UserWarning, match=r"building the frozen ResNet18 feature cache of 1 "
+                                         r"kitchen\(s\), [\d,]+ poses, once: about \d+ min .*"
+                                         r"RANDOMLY INITIALISED weights .*vision_weights=PATH"):
+        env = _env(tmp_path)
+    other = load_scene("FloorPlan5")  # FloorPlan4 is on disk now: only FloorPlan5 counts
+    with pytest.warns(UserWarning, match="cache of 1 kitchen"):
+        assert f"{other.n_poses:,} poses" in env.cache.announce([load_scene("FloorPlan4"),
+                                                                 other])
+    assert [s.name for s in env.cache.missing([load_scene("FloorPlan4"),
+                                               load_scene("FloorPlan5")])] == ["FloorPlan5"]
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})  # on disk now: nothing to announce
+    assert env.cache.announce([load_scene("FloorPlan4")]) is None

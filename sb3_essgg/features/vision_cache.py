@@ -45,6 +45,9 @@ CACHE_SCHEMA = NpzSchema("vision cache file", 1, {"features": ("f", 2), "sha256"
                                                   "key": ("U", 0), "scene": ("U", 0)},
                          finite=("features",))
 _MEMORY: dict[tuple[str, str], np.ndarray] = {}  # (key, scene) -> features, per process
+#: Render + ResNet18 forward per pose on a CPU, for the announcement of a build: the ten training
+#: kitchens (6,116 poses) took 15.5 min on the project's 2-core CPU VM.
+SECONDS_PER_POSE = 0.15
 
 
 def default_cache_dir() -> Path:
@@ -107,6 +110,28 @@ class VisionFeatureCache:
             x = torch.from_numpy(imgs).permute(0, 3, 1, 2).float() / 255.0
             out[start:start + len(poses)] = model(imagenet_normalize(x)).numpy()
         return out
+
+    def missing(self, scenes: list[Scene]) -> list[Scene]:
+        """The scenes whose features are neither in memory nor on disk (to be built)."""
+        return [s for s in scenes if (self.key(s), s.name) not in _MEMORY
+                and not (self.cache_dir / self.key(s) / f"{s.name}.npz").exists()]
+
+    def announce(self, scenes: list[Scene]) -> str | None:
+        """Warn before a build what it costs and with which weights; the message, or None
+        when every scene is cached already."""
+        todo = self.missing(scenes)
+        if not todo:
+            return None
+        poses = sum(s.n_poses for s in todo)
+        weights = (f"ImageNet weights {self.weights}" if self.weights else
+                   "RANDOMLY INITIALISED weights (no ImageNet file found: pass "
+                   "vision_weights=PATH to resnet18-f37072fd.pth, or put it in the torch hub "
+                   "cache's checkpoints/)")
+        message = (f"building the frozen ResNet18 feature cache of {len(todo)} kitchen(s), "
+                   f"{poses:,} poses, once: about {poses * SECONDS_PER_POSE / 60:.0f} min on a "
+                   f"2-core CPU, with {weights}; stored in {self.cache_dir}")
+        warnings.warn(message, stacklevel=3)
+        return message
 
     def features(self, scene: Scene, label: str = "") -> np.ndarray:
         """(n_poses, 512) float32, read-only; computed and saved if not on disk (or if the file
@@ -171,6 +196,7 @@ class CachedVisionWrapper(gym.ObservationWrapper):
         base = env.unwrapped
         self.cache = VisionFeatureCache(base.camera, vision_weights, cache_dir, batch_size)
         n = len(base.scenes)
+        self.cache.announce(list(base.scenes))
         self._features = {s.name: self.cache.features(s, f"kitchen {i}/{n} ")
                           for i, s in enumerate(base.scenes, 1)}
         obs_spaces = {k: v for k, v in env.observation_space.spaces.items() if k != "rgb"}
