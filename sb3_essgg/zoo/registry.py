@@ -95,6 +95,10 @@ AGENTS: dict[str, AgentSpec] = dict([
     _spec("ppo", "ppo", "SB3 PPO + ESSGGExtractor, ρ 0.014, 100k steps", _sb3("ppo")),
     _spec("ppo_lstm", "ppo_lstm", "sb3-contrib RecurrentPPO, LSTM 2 × 512, ρ 0.014, 100k steps",
           _sb3("ppo_lstm")),
+    _spec("graph_ppo_lstm_recall", "ppo_lstm",
+          "graph agent: RecurrentPPO + ESSGGExtractor (HGT over LSSG / GSSG, no map) + LSTM "
+          "2 × 512, the explorers' recall reward ρ 0.003, 100k steps",
+          _sb3("ppo_lstm", recall_rho=0.003)),
     # -- the explorers; the selected agent of each benchmark first
     _spec("explorer_thesis", "ppo",
           "selected, thesis setting (every_step, 40-step cap): ρ 0.003, 400k steps",

@@ -18,6 +18,7 @@ from sb3_essgg.zoo.blocks import (
     env_kwargs,
     policy_kwargs,
 )
+from sb3_essgg.zoo.explorer import REWARD_WRAPPER
 
 #: Per algorithm: the zoo policy and the values that differ between the three.
 _ALGO_VALUES: dict[str, dict[str, Any]] = {
@@ -30,7 +31,8 @@ _ALGO_VALUES: dict[str, dict[str, Any]] = {
 
 
 def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, width: int = 512,
-                    n_timesteps: int = 100_000) -> dict[str, Any]:
+                    n_timesteps: int = 100_000, recall_rho: float | None = None
+                    ) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` of SB3 ``algo`` (``"a2c"``, ``"ppo"``, ``"ppo_lstm"``).
 
     Args:
@@ -40,6 +42,9 @@ def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, wi
             ResNet18 trained end to end; slow on a CPU).
         graph_hidden / width: HGT width and the ``[width, width]`` actor and critic.
         n_timesteps: the zoo's default training length (``-n`` replaces it).
+        recall_rho: train on the explorers' recall reward (ΔNode Recall + 0.1·Δ mean V − ρ,
+            :class:`~sb3_essgg.envs.explorer_reward.RecallReward`) with this ρ instead of the
+            env's thesis reward; None keeps the thesis reward.
     """
     if algo not in _ALGO_VALUES:
         raise ValueError(f"algo={algo!r}: expected one of {sorted(_ALGO_VALUES)}")
@@ -56,6 +61,9 @@ def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, wi
         "callback": SB3_CALLBACKS,  # the acting memo opens per rollout
         "monitor_kwargs": MONITOR_KWARGS,
     }
-    if vision == "cached":
-        block["env_wrapper"] = CACHED_VISION
+    wrappers: list[Any] = [CACHED_VISION] if vision == "cached" else []
+    if recall_rho is not None:
+        wrappers.append({REWARD_WRAPPER: {"rho": recall_rho, "beta": 0.1}})
+    if wrappers:  # the zoo takes one wrapper as itself or several as a list
+        block["env_wrapper"] = wrappers[0] if len(wrappers) == 1 else wrappers
     return block
