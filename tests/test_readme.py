@@ -121,3 +121,11 @@ def test_readme_command_parses(command: str, monkeypatch: pytest.MonkeyPatch,
                                tmp_path: Path) -> None:
     monkeypatch.chdir(ROOT)
     _run_until_parsed(shlex.split(command), monkeypatch)
+
+
+def test_readme_registry_table_is_the_registry() -> None:
+    from sb3_essgg.zoo.registry import AGENTS
+
+    rows = re.findall(r"^\| `([a-z0-9_]+)` \| ([a-z0-9_]+) \| (.+) \|$", README.read_text(), re.M)
+    assert [(name, algo, what) for name, algo, what in rows] == [
+        (n, s.algo, s.summary) for n, s in AGENTS.items()]

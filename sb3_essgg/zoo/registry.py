@@ -97,7 +97,7 @@ AGENTS: dict[str, AgentSpec] = dict([
           _sb3("ppo_lstm")),
     _spec("graph_ppo_lstm_recall", "ppo_lstm",
           "graph agent: RecurrentPPO + ESSGGExtractor (HGT over LSSG / GSSG, no map) + LSTM "
-          "2 × 512, the explorers' recall reward ρ 0.003, 100k steps",
+          "2 × 512, the explorers' recall reward ρ 0.003, 100k steps (not benchmarked yet)",
           _sb3("ppo_lstm", recall_rho=0.003)),
     # -- the explorers; the selected agent of each benchmark first
     _spec("explorer_thesis", "ppo",
