@@ -276,7 +276,8 @@ def test_report_writes_its_manifest_and_prints_the_verdicts(tmp_path, preset, no
     assert manifest["seeds"] == [0, 3] and manifest["preset"] == second["preset"]
     assert manifest["commit"] == second["commit"]
     assert manifest["last_invocation"] == second["time"]
-    assert manifest["machine"]["cpu_count"] >= 1 and manifest["machine"]["torch_threads"] >= 1
+    assert manifest["machine"]["cpu_count"] >= 1
+    assert manifest["machine"]["worker_torch_threads"] == 1  # what every run is given
     verdicts = pd.read_csv(out / "report" / "verdicts.csv")
     assert len(verdicts) > 0
     for row in verdicts.itertuples():

@@ -48,7 +48,7 @@ from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.experiments.baselines import BaselineSpec
 from sb3_essgg.experiments.invocations import append_invocation
 from sb3_essgg.experiments.schema import PresetError, validate_preset
-from sb3_essgg.experiments.specs import EvalConfig, RunSpec
+from sb3_essgg.experiments.specs import WORKER_THREADS, EvalConfig, RunSpec
 
 #: Preset names of earlier versions, with what they are called now (a preset is named after the
 #: registry entry it benchmarks).
@@ -119,7 +119,7 @@ def _execute(spec: RunSpec | BaselineSpec, out: str, progress_bar: bool = False
     from sb3_essgg.experiments.baselines import execute_baselines
     from sb3_essgg.experiments.runs import execute
 
-    torch.set_num_threads(1)
+    torch.set_num_threads(WORKER_THREADS)
     try:
         if isinstance(spec, BaselineSpec):
             return execute_baselines(spec, Path(out))
@@ -130,8 +130,7 @@ def _execute(spec: RunSpec | BaselineSpec, out: str, progress_bar: bool = False
 
 
 def _init_worker() -> None:
-    os.environ["OMP_NUM_THREADS"] = "1"
-    os.environ["MKL_NUM_THREADS"] = "1"
+    os.environ["OMP_NUM_THREADS"] = os.environ["MKL_NUM_THREADS"] = str(WORKER_THREADS)
 
 
 def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
@@ -147,7 +146,8 @@ def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
         address = address or os.environ.get("RAY_ADDRESS") or None
         ray.init(address=address, num_cpus=None if address else max(1, workers),
                  ignore_reinit_error=True, include_dashboard=False,
-                 runtime_env={"env_vars": {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}})
+                 runtime_env={"env_vars": {"OMP_NUM_THREADS": str(WORKER_THREADS),
+                                               "MKL_NUM_THREADS": str(WORKER_THREADS)}})
         task = ray.remote(num_cpus=1)(_execute)
         pending = {task.remote(s, str(out)): s for s in specs}
         while pending:

@@ -10,7 +10,8 @@ make it again:
 * ``commands``: each invocation's command line, oldest first, then ``report_command``;
 * ``preset``: the latest invocation's resolved preset; ``seeds``: the seeds in the report;
 * ``date``: when the report was written (UTC) and ``first_invocation`` / ``last_invocation``;
-* ``machine``: OS, CPU model and count, memory, torch version and threads, GPU if any.
+* ``machine``: OS, CPU model and count, memory, torch version, GPU if any, and
+  ``worker_torch_threads``, the threads each run trained and evaluated with.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_essgg.experiments.invocations import read_invocations
+from sb3_essgg.experiments.specs import WORKER_THREADS
 from sb3_essgg.io import atomic_write_json
 
 RUNNER = "python -m sb3_essgg.experiments.ablation"
@@ -47,13 +49,13 @@ def _memory_gb() -> float | None:
 
 
 def machine() -> dict[str, Any]:
-    """What the numbers were measured on (this process's view)."""
+    """What the runs ran on: this machine, and the torch threads the runner gives each run
+    (not the report process's own)."""
     import torch
 
     return {"os": platform.platform(), "python": platform.python_version(),
             "cpu": _cpu_model(), "cpu_count": os.cpu_count(), "memory_gb": _memory_gb(),
-            "torch": torch.__version__, "torch_threads": torch.get_num_threads(),
-            "OMP_NUM_THREADS": os.environ.get("OMP_NUM_THREADS"),
+            "torch": torch.__version__, "worker_torch_threads": WORKER_THREADS,
             "gpu": torch.cuda.get_device_name(0) if torch.cuda.is_available() else None}
 
 

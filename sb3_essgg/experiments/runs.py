@@ -52,6 +52,7 @@ from sb3_essgg.experiments.episodes import (
 )
 from sb3_essgg.experiments.identity import differences, settings_hash
 from sb3_essgg.experiments.specs import (
+    WORKER_THREADS,
     EvalConfig,
     RunSettingsError,
     RunSpec,
@@ -155,7 +156,8 @@ def train(spec: RunSpec, run_dir: Path, progress_bar: bool = False) -> int:
     existing = {p.name for p in (logs / algo).glob(f"{ENV_ID}_*")}
     argv = ["--algo", algo, "--env", ENV_ID, "--conf-file", str(conf),
             "-n", str(spec.timesteps - done), "-f", str(logs),
-            "--seed", str(spec.seed + len(progress["segments"])), "--num-threads", "1",
+            "--seed", str(spec.seed + len(progress["segments"])),
+            "--num-threads", str(WORKER_THREADS),
             "--save-freq", str(spec.save_freq), "--eval-freq", "-1", "--verbose", "1",
             "-tb", str(run_dir / "tb")]
     if ckpt is not None:

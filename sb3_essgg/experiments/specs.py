@@ -23,6 +23,10 @@ from sb3_essgg.experiments.identity import (
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS
 from sb3_essgg.zoo.registry import agent_hyperparams, agent_spec
 
+#: Torch threads of every run the runner executes (local workers, Ray tasks, the zoo's training):
+#: one per core, so runs side by side do not oversubscribe the CPU.
+WORKER_THREADS = 1
+
 
 @dataclass(frozen=True)
 class EvalConfig:
