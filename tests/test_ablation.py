@@ -81,7 +81,7 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
     report = out / "report"
     for name in ("report.md", "results.csv", "recall_after_k_test_every_step.png",
                  "training_every_step.png", "verdicts.csv", "learning_curve_every_step.png",
-                 "learning_curves.csv"):
+                 "learning_curves.csv", "symmetry.csv"):
         assert (report / name).is_file(), name
     curves = pd.read_csv(report / "learning_curves.csv")  # every checkpoint of every agent
     assert set(curves["agent"]) == set(THESIS_AGENTS)
@@ -96,7 +96,11 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
             assert set(results.loc[results["who"] == who, "split"]) >= {"train", "test"}, who
     assert {"random40", "spin", "oracle"} <= set(results["who"])
     verdicts = pd.read_csv(report / "verdicts.csv")
-    assert len(verdicts) == len(thesis_agents) * 2 * 2  # agents × (random, frontier) × splits
+    # agents × (random, frontier) × splits (train, test, test-d4)
+    assert len(verdicts) == len(thesis_agents) * 2 * 3
+    symmetry = pd.read_csv(report / "symmetry.csv")  # test-d4 minus test, per agent
+    assert sorted(symmetry["agent"]) == sorted(thesis_agents)
+    assert set(symmetry["symmetric"]) == {"test-d4"} and "## Layout symmetry" in text
     assert set(verdicts["verdict"]) <= {"better", "not distinguishable", "worse"}
     # each run is a zoo experiment the evaluate CLI reads
     run = out / "runs" / "a2c_lstm-every_step-s0"

@@ -7,10 +7,11 @@ import numpy as np
 import pytest
 
 import sb3_essgg  # noqa: F401
-from sb3_essgg.scenes import load_scene
+from sb3_essgg.scenes import SPLITS, load_scene, resolve_scenes
 from sb3_essgg.scenes.augment import (
     D4,
     augmented_scene_paths,
+    symmetry_tag,
     transform_action,
     transform_heading,
     transform_scene,
@@ -77,3 +78,21 @@ def test_paths_written_once_and_loadable(tmp_path):
     env.reset(seed=0)
     with pytest.raises(ValueError, match="test kitchens"):
         augmented_scene_paths("test", out_dir=tmp_path)
+
+
+def test_symmetric_test_split_is_an_evaluation_split_of_24_layouts(tmp_path, monkeypatch):
+    monkeypatch.setenv("ESSGG_CACHE_DIR", str(tmp_path))
+    scenes = resolve_scenes("test-d4")
+    names = [s.name for s in scenes]
+    tags = [symmetry_tag(m, r) for m, r in D4 if (m, r) != (False, 0)]
+    assert names == [n for k in SPLITS["test"] for n in [k] + [f"{k}@{t}" for t in tags]]
+    assert scenes[0] is load_scene("FloorPlan13")  # the originals are the shipped files
+    # each layout is its kitchen transformed: same objects and relations, same reachable count
+    for scene in scenes:
+        base = load_scene(scene.name.split("@")[0])
+        assert scene.n_positions == base.n_positions and len(scene.edges) == len(base.edges)
+        assert sorted(scene.vis_values.tolist()) == sorted(base.vis_values.tolist())
+    env = gym.make("ESSGG-v0", scenes="test-d4", observe_rgb=False)
+    assert [s.name for s in env.unwrapped.scenes] == names
+    with pytest.raises(ValueError, match="test kitchens"):  # still never for training
+        augmented_scene_paths("test")

@@ -17,6 +17,8 @@ Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or bas
 * ``learning_curve_<rule>.png`` and ``learning_curves.csv`` — with ``eval.curve_episodes``:
   every checkpoint's evaluation beside the equal-length random walk (:mod:`.curve`), and a
   table of each seed's checkpoint chosen on the train kitchens alone with its test recall;
+* ``symmetry.csv`` — with a symmetric split (``test-d4``) and its base split evaluated: each
+  agent's recall on the symmetric layouts minus the originals (:mod:`.symmetry`);
 * ``trajectories/<agent>_<rule>_<split>.png`` — the first evaluation episode of each agent,
   top-down (thesis Figures 21–22), copied from its lowest-seed run.
 
@@ -66,6 +68,7 @@ from sb3_essgg.experiments.plots import (  # noqa: E402
 )
 from sb3_essgg.experiments.runs import train_log  # noqa: E402
 from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
+from sb3_essgg.experiments.symmetry import symmetry_lines, symmetry_table  # noqa: E402
 from sb3_essgg.io import atomic_open, atomic_write_text  # noqa: E402
 
 #: Table columns (thesis Tables 3–7): metric → header.
@@ -147,7 +150,8 @@ def label(who: str) -> str:
 
 
 def _split_order(split: str) -> int:
-    return {"train (training episodes)": 0, "train": 1, "test": 2}.get(split, 3)
+    return {"train (training episodes)": 0, "train": 1, "test": 2, "train-d4": 3,
+            "test-d4": 4}.get(split, 5)
 
 
 def _fmt(row: pd.Series, metric: str) -> str:
@@ -198,7 +202,8 @@ def _chosen_lines(learning: pd.DataFrame, max_steps: float | None) -> list[str]:
 
 def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
              learning: pd.DataFrame | None = None, trajectories: list[str] = (),
-             select_max_steps: float | None = None, problems: list[str] = ()) -> str:
+             select_max_steps: float | None = None, problems: list[str] = (),
+             symmetry: pd.DataFrame | None = None) -> str:
     lines = ["# Ablation report", ""]
     if problems:  # first, so that nobody reads the tables without knowing what is missing
         lines += ["## Left out of this report", ""] + [f"- {p}" for p in problems] + [""]
@@ -221,6 +226,7 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
                          f"{r['versus']} | {r['diff']:+.3f} | [{r['ci_low']:+.3f}, "
                          f"{r['ci_high']:+.3f}] | {r['verdict']} |")
         lines.append("")
+    lines += symmetry_lines(pd.DataFrame() if symmetry is None else symmetry)
     learning = pd.DataFrame() if learning is None else learning
     lines += _curve_lines(learning) + _chosen_lines(learning, select_max_steps)
     lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
@@ -343,6 +349,9 @@ def write_report(out: Path, select_max_steps: float | None = None,
     if len(verd):
         with atomic_open(report / "verdicts.csv", "w", newline="") as fh:
             verd.to_csv(fh, index=False)
+    sym = symmetry_table(per_seed, recalls)
+    if len(sym):
+        write_table(sym, report / "symmetry.csv")
     runs = inv.runs
     learning = collect_curves(out, runs)
     figures = plot_recall_after_k(curves, report) + plot_training(out, report, runs) \
@@ -352,7 +361,7 @@ def write_report(out: Path, select_max_steps: float | None = None,
         write_table(learning, report / "learning_curves.csv")
     atomic_write_text(report / "report.md", markdown(
         tab, verd, figures, learning, copy_trajectories(out, report, runs), select_max_steps,
-        inv.problems))
+        inv.problems, sym))
     write_manifest(out, report, sorted(int(s) for s in per_seed["seed"].unique()),
                    [str(out)] if argv is None else argv)
     print("Node Recall minus each baseline's (bootstrap 95 % CI over seeds × episodes):")

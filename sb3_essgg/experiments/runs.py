@@ -61,6 +61,7 @@ from sb3_essgg.experiments.specs import (
 )
 from sb3_essgg.io import atomic_write_json, atomic_write_text, read_file, read_json
 from sb3_essgg.metrics import mean_and_ci
+from sb3_essgg.scenes import SYMMETRIC_SPLITS
 from sb3_essgg.zoo.registry import agent_spec
 
 
@@ -299,7 +300,8 @@ def evaluate_curve(spec: RunSpec, run_dir: Path, trained: str) -> pd.DataFrame:
     """Evaluate every checkpoint of ``run_dir`` for the learning curve (the protocol and
     ``curve.csv``: :mod:`sb3_essgg.experiments.curve`); returns the rows of ``curve.csv`` in
     env-step order. An empty frame when ``curve_episodes`` is 0. Rows of other settings than
-    the training hash ``trained`` and this evaluation config are dropped and recomputed."""
+    the training hash ``trained`` and this evaluation config are dropped and recomputed. The
+    symmetric splits (``test-d4``) are evaluated on the final model only, not per checkpoint."""
     ev = spec.eval
     if ev.curve_episodes <= 0:
         return pd.DataFrame(columns=CURVE_COLUMNS)
@@ -310,7 +312,7 @@ def evaluate_curve(spec: RunSpec, run_dir: Path, trained: str) -> pd.DataFrame:
             if r.get(HASH_COLUMN) == current] if path.is_file() else []
     done = {(int(r["env_steps"]), str(r["split"])) for r in rows}
     for steps, ckpt in checkpoints(run_dir):
-        todo = [s for s in ev.splits if (steps, s) not in done]
+        todo = [s for s in ev.splits if (steps, s) not in done and s not in SYMMETRIC_SPLITS]
         if not todo:
             continue
         model, config = _load_model(spec, ckpt)

@@ -14,7 +14,7 @@ from typing import Any
 
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.features.extractor import VISION_MODES
-from sb3_essgg.scenes import SPLITS
+from sb3_essgg.scenes import SPLITS, SYMMETRIC_SPLITS
 from sb3_essgg.zoo.registry import agent_spec
 
 Check = Callable[[Any, str], Any]
@@ -127,7 +127,7 @@ def table(fields: dict[str, Field]) -> Check:
 EVAL_FIELDS: dict[str, Field] = {
     "episodes": Field(integer(1), help="evaluation episodes per split"),
     "max_steps": Field(integer(1), help="step cap of evaluation episodes"),
-    "splits": Field(distinct_list(choice(sorted(SPLITS)), "split names"),
+    "splits": Field(distinct_list(choice(sorted([*SPLITS, *SYMMETRIC_SPLITS])), "split names"),
                     help="kitchen splits to evaluate on"),
     "deterministic": Field(boolean, help="greedy actions instead of sampling"),
     "train_window": Field(integer(1), help="training episodes averaged for the train table"),

@@ -10,8 +10,10 @@ from (g(p), g(k)). Relations are kept: none of :data:`~sb3_essgg.scenes.scene.RE
 depends on left / right or on a compass direction, so a mirror leaves every relation true.
 
 Under a mirror the agent's actions map too: MoveLeft ↔ MoveRight, RotateLeft ↔ RotateRight
-(:func:`transform_action`); rotations keep the actions. For training only — never for the
-test kitchens (:func:`augmented_scene_paths` refuses them).
+(:func:`transform_action`); rotations keep the actions. Training uses
+:func:`augmented_scene_paths`, which refuses the test kitchens; the test kitchens' symmetries are
+an evaluation split only (``test-d4``, :func:`symmetric_scene_paths`): layouts never trained on,
+on which a policy that learned the training kitchens' orientation ("turn left first") fails.
 """
 
 from __future__ import annotations
@@ -104,16 +106,12 @@ def _cache_dir() -> Path:
     return Path(root) / "augmented"
 
 
-def augmented_scene_paths(split: str = "train", out_dir: str | os.PathLike | None = None
-                          ) -> list[str]:
-    """Write every scene of ``split`` under all 8 symmetries as ``.scene.npz`` files (once;
-    keyed by the source files' content) and return their paths, originals first — pass them
-    as the env's ``scenes``. Refuses any test kitchen."""
+def symmetric_scene_paths(split: str, out_dir: str | os.PathLike | None = None) -> list[str]:
+    """Every scene of ``split`` under all 8 symmetries as ``.scene.npz`` files (written once,
+    keyed by the source file's content) and their paths, each kitchen's original first. For
+    evaluation on layouts never trained on (the ``test-d4`` split); training uses
+    :func:`augmented_scene_paths`, which refuses the test kitchens."""
     scenes = resolve_scenes(split)
-    test = [s.name for s in scenes if s.name in SPLITS["test"]]
-    if test:
-        raise ValueError(f"augmented_scene_paths({split!r}): {test} are test kitchens; "
-                         "augmentation is for training kitchens only")
     out = Path(out_dir) if out_dir is not None else _cache_dir()
     out.mkdir(parents=True, exist_ok=True)
     paths: list[str] = []
@@ -129,3 +127,14 @@ def augmented_scene_paths(split: str = "train", out_dir: str | os.PathLike | Non
                 save_scene(transform_scene(scene, mirror, turns), path)
             paths.append(str(path))
     return paths
+
+
+def augmented_scene_paths(split: str = "train", out_dir: str | os.PathLike | None = None
+                          ) -> list[str]:
+    """The training kitchens of ``split`` under all 8 symmetries (:func:`symmetric_scene_paths`)
+    — pass them as the env's ``scenes``. Refuses any test kitchen."""
+    test = [s.name for s in resolve_scenes(split) if s.name in SPLITS["test"]]
+    if test:
+        raise ValueError(f"augmented_scene_paths({split!r}): {test} are test kitchens; "
+                         "augmentation is for training kitchens only")
+    return symmetric_scene_paths(split, out_dir)

@@ -19,9 +19,13 @@ SPLITS: dict[str, tuple[str, ...]] = {
     "test": ("FloorPlan13", "FloorPlan14", "FloorPlan15"),
 }
 SPLITS["all"] = SPLITS["train"] + SPLITS["test"]
+#: Evaluation splits of layouts never trained on: every kitchen of the base split under the 8
+#: symmetries of its grid (:mod:`sb3_essgg.scenes.augment`; ``test-d4`` = 3 × 8 = 24 layouts,
+#: the originals included), written once to the augmentation cache.
+SYMMETRIC_SPLITS: dict[str, str] = {"train-d4": "train", "test-d4": "test"}
 
-_EXPECTED = (f"expected a split name ({', '.join(SPLITS)}), a scene name, a path to a "
-             f"{SUFFIX} file, or a list of these")
+_EXPECTED = (f"expected a split name ({', '.join([*SPLITS, *SYMMETRIC_SPLITS])}), a scene "
+             f"name, a path to a {SUFFIX} file, or a list of these")
 
 
 def list_scenes() -> list[str]:
@@ -70,9 +74,10 @@ def load_scene(name_or_path: str | os.PathLike) -> Scene:
 
 
 def resolve_scenes(spec: Any) -> list[Scene]:
-    """Scenes for a split name (``"train"``, ``"test"``, ``"all"``), a scene name, a path, or a
-    list of these (split names in a list expand in place); order is kept, duplicates are an
-    error, anything else is a ``ValueError`` naming the value."""
+    """Scenes for a split name (``"train"``, ``"test"``, ``"all"``, or a symmetric split of
+    :data:`SYMMETRIC_SPLITS`), a scene name, a path, or a list of these (split names in a list
+    expand in place); order is kept, duplicates are an error, anything else is a
+    ``ValueError`` naming the value."""
     if isinstance(spec, (str, os.PathLike)):
         items: list[Any] = [spec]
     elif isinstance(spec, Iterable) and not isinstance(spec, (bytes, Mapping)):
@@ -85,6 +90,11 @@ def resolve_scenes(spec: Any) -> list[Scene]:
             raise ValueError(f"scenes={spec!r}: entry {item!r} is not a name or path; "
                              f"{_EXPECTED}")
         text = os.fspath(item)
+        if text in SYMMETRIC_SPLITS:
+            from sb3_essgg.scenes.augment import symmetric_scene_paths  # imports this module
+
+            expanded.extend(symmetric_scene_paths(SYMMETRIC_SPLITS[text]))
+            continue
         expanded.extend(SPLITS.get(text, (text,)))
     if not expanded:
         raise ValueError(f"scenes={spec!r} is empty: {_EXPECTED}")

@@ -14,7 +14,7 @@ overrides: {}  # the registry entry explorer_full has the 200-step cap
 eval:
   episodes: 100
   max_steps: 200
-  splits: [train, test]
+  splits: [train, test, test-d4]  # test-d4: the 24 symmetric test layouts, evaluation only
   deterministic: false
   train_window: 200
   curve_episodes: 100

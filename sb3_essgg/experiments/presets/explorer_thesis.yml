@@ -17,7 +17,7 @@ overrides: {}
 eval:
   episodes: 100
   max_steps: 40
-  splits: [train, test]
+  splits: [train, test, test-d4]  # test-d4: the 24 symmetric test layouts, evaluation only
   deterministic: true
   train_window: 200
   curve_episodes: 100

@@ -19,7 +19,7 @@ overrides:
 eval:
   episodes: 3
   max_steps: 10
-  splits: [train, test]
+  splits: [train, test, test-d4]  # test-d4: the 24 symmetric test layouts
   deterministic: false
   train_window: 20
   curve_episodes: 2
