@@ -178,7 +178,7 @@ def test_duplicate_seeds_and_agents_are_refused_before_anything_runs(tmp_path):
     ("seeds: [0, -1]", r"seeds\[1\]: -1; expected an integer ≥ 0"),
     ("eval: {episodes: 0}", "eval.episodes: 0; expected an integer ≥ 1"),
     ("eval: {splits: [train, val]}", r"eval.splits\[1\]: 'val'; expected one of \['all', "
-                                     r"'test', 'train'\]"),
+                                     r"'test', 'test-d4', 'train', 'train-d4'\]"),
     ("eval: {episode: 3}", r"unknown keys \['eval.episode'\]; allowed: \['curve_episodes', "
                            r"'deterministic', 'episodes'"),
     ("eval: {deterministic: 1}", "eval.deterministic: 1 is an integer; expected true or false"),
