@@ -24,7 +24,8 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
                          n_timesteps: int = 600_000, max_steps: int = 40,
                          visibility_update: str = "every_step",
                          step_penalty: float = 0.014, n_envs: int = 8,
-                         n_steps: int = 256) -> dict[str, Any]:
+                         n_steps: int = 256, dagger: dict[str, Any] | None = None
+                         ) -> dict[str, Any]:
     """``{"ESSGG-v0": {...}}`` for the zoo.
 
     Args:
@@ -37,6 +38,9 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
         n_timesteps: the zoo's default training length (``-n`` replaces it).
         max_steps / visibility_update: the env setting (step cap, visibility rule).
         n_envs / n_steps: PPO's rollout, ``n_envs × n_steps`` env steps per update.
+        dagger: the DAgger phase and imitation term of the zoo's ``dagger_ppo``
+            (:class:`~sb3_essgg.imitation.dagger.DAggerPPO` arguments, e.g. ``dagger_states``);
+            None for plain PPO.
     """
     if reward not in REWARDS:
         raise ValueError(f"reward={reward!r}: expected one of {REWARDS}")
@@ -69,4 +73,5 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
         "env_wrapper": wrappers,
         "callback": METRICS_CALLBACK,
         "monitor_kwargs": MONITOR_KWARGS,
+        **(dagger or {}),
     }}

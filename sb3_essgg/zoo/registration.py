@@ -8,16 +8,18 @@ from __future__ import annotations
 
 from typing import Any
 
+from sb3_essgg.imitation.dagger import DAggerPPO
 from sb3_essgg.recurrent_a2c import RecurrentA2C
 from sb3_essgg.reinforce import REINFORCE
 
 #: zoo names → classes.
-ZOO_ALGOS: dict[str, Any] = {"recurrent_a2c": RecurrentA2C, "reinforce": REINFORCE}
+ZOO_ALGOS: dict[str, Any] = {"recurrent_a2c": RecurrentA2C, "reinforce": REINFORCE,
+                             "dagger_ppo": DAggerPPO}
 
 
 def register_zoo(samplers: bool = True) -> None:
-    """Add ``recurrent_a2c`` and ``reinforce`` to ``rl_zoo3.ALGOS`` and (``samplers``) install
-    this project's Optuna samplers (:mod:`sb3_essgg.zoo.samplers`)."""
+    """Add ``recurrent_a2c``, ``reinforce`` and ``dagger_ppo`` to ``rl_zoo3.ALGOS`` and
+    (``samplers``) install this project's Optuna samplers (:mod:`sb3_essgg.zoo.samplers`)."""
     from rl_zoo3 import ALGOS
 
     ALGOS.update(ZOO_ALGOS)

@@ -76,6 +76,11 @@ def _spec(name: str, algo: str, summary: str, block: Callable[[str], Block],
 
 
 STRICT = {"visibility_update": "once_per_position"}
+#: The DAgger phase of the ``*_dagger`` explorers (imitation/dagger.py): 40k expert-labelled
+#: env steps in 4 rounds (β 1, 0.5, 0.25, 0.125), 8 cloning epochs a round, then the cloning
+#: term decaying over 100k PPO steps.
+DAGGER = {"dagger_states": 40_000, "dagger_iterations": 4, "dagger_beta": 0.5, "bc_epochs": 8,
+          "imitation_coef": 1.0, "imitation_steps": 100_000, "imitation_batches": 8}
 
 AGENTS: dict[str, AgentSpec] = dict([
     # -- the thesis's 2 × 2 ablation (6.5; Table 2 ρ / β, Table 8 sizes; zoo/thesis.py)
@@ -112,6 +117,15 @@ AGENTS: dict[str, AgentSpec] = dict([
           "quick start: explorer_thesis trained for 50k steps with 4 envs × 128 steps",
           _explorer(rho=0.003, n_timesteps=50_000, n_envs=4, n_steps=128),
           deterministic=True),
+    # -- DAgger with the oracle expert before PPO (imitation/dagger.py)
+    _spec("explorer_dagger", "dagger_ppo",
+          "as explorer_thesis, the first 40k of its 400k steps DAgger with the oracle (4 rounds), "
+          "then PPO with a decaying cloning term", _explorer(rho=0.003, n_timesteps=400_000,
+                                                            dagger=DAGGER), deterministic=True),
+    _spec("explorer_full_dagger", "dagger_ppo",
+          "as explorer_full, the first 40k of its 200k steps DAgger with the oracle (4 rounds), "
+          "then PPO with a decaying cloning term",
+          _explorer(rho=0.001, n_timesteps=200_000, max_steps=200, dagger=DAGGER)),
     _spec("explorer_rho002", "ppo", "thesis setting, ρ 0.002, 400k steps (not selected)",
           _explorer(rho=0.002, n_timesteps=400_000), deterministic=True),
     _spec("explorer_rho005", "ppo", "thesis setting, ρ 0.005, 600k steps (runs B, D)",
