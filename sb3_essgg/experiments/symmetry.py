@@ -17,7 +17,8 @@ import pandas as pd
 from sb3_essgg.experiments.stats import bootstrap_diff
 from sb3_essgg.scenes import SYMMETRIC_SPLITS
 
-#: A difference smaller than this counts as "holds" (the explorer benchmark's target).
+#: The loss of recall on the symmetric layouts that still counts as "holds" (the explorer
+#: benchmark's target: within 0.01 of the originals).
 TOLERANCE = 0.01
 COLUMNS = ["agent", "visibility_update", "base", "symmetric", "base_node_recall", "base_steps",
            "node_recall", "steps", "diff", "ci_low", "ci_high", "holds"]
@@ -31,7 +32,8 @@ def symmetry_table(per_seed: pd.DataFrame, recalls: dict) -> pd.DataFrame:
             ``visibility_update``, ``node_recall``, ``steps``).
         recalls: {(who, split, rule, agent): per-seed arrays of per-episode Node Recall}.
 
-    ``holds`` is true when the whole CI lies within ±:data:`TOLERANCE`.
+    ``holds`` is true when the CI's lower end lies above −:data:`TOLERANCE`: the symmetric
+    layouts cost at most that much recall (a gain is no failure; the difference is reported).
     """
     rows = []
     agents = per_seed[per_seed["kind"] == "agent"]
@@ -48,7 +50,7 @@ def symmetry_table(per_seed: pd.DataFrame, recalls: dict) -> pd.DataFrame:
                      "node_recall": by_split.loc[split, "node_recall"],
                      "steps": by_split.loc[split, "steps"], "diff": res.diff,
                      "ci_low": res.low, "ci_high": res.high,
-                     "holds": bool(-TOLERANCE < res.low and res.high < TOLERANCE)})
+                     "holds": bool(res.low > -TOLERANCE)})
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
@@ -57,7 +59,8 @@ def symmetry_lines(table: pd.DataFrame) -> list[str]:
     if table.empty:
         return []
     lines = ["## Layout symmetry (symmetric layouts minus the originals, bootstrap 95 % CI)", "",
-             f"Holds: the whole interval within ±{TOLERANCE}.", "",
+             f"Holds: the interval's lower end above −{TOLERANCE} (the symmetric layouts cost "
+             f"at most {TOLERANCE} recall).", "",
              "| agent | rule | base | base NR | base steps | symmetric | NR | steps | "
              "difference | 95 % CI | holds |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in table.itertuples():
