@@ -47,6 +47,24 @@ AGENTS = ("a2c_lstm", "a2c_transformer", "reinforce_lstm", "reinforce_transforme
 THESIS_STEPS = 266_000
 
 
+def _package_api() -> dict[str, Any]:
+    """The package names the bench uses. Checkouts before the sb3-contrib-like layout (e.g.
+    66f787f) kept the algorithms and configs in ``sb3_essgg.algos`` and had no acting memo;
+    accepting both lets one bench time old and new code side by side (``PYTHONPATH``)."""
+    try:
+        from sb3_essgg.callbacks import ActingMemoCallback
+        from sb3_essgg.recurrent_a2c import RecurrentA2C
+        from sb3_essgg.reinforce import REINFORCE
+        from sb3_essgg.zoo import ZOO_ALGOS
+        from sb3_essgg.zoo.thesis import thesis_hyperparams
+    except ImportError:
+        from sb3_essgg.algos import REINFORCE, ZOO_ALGOS, RecurrentA2C
+        from sb3_essgg.algos.thesis import thesis_hyperparams
+        ActingMemoCallback = None
+    return dict(RecurrentA2C=RecurrentA2C, REINFORCE=REINFORCE, ZOO_ALGOS=ZOO_ALGOS,
+                thesis_hyperparams=thesis_hyperparams, ActingMemoCallback=ActingMemoCallback)
+
+
 def _env(vision: str, n_envs: int, scenes: str, step_penalty: float, seed: int):
     from stable_baselines3.common.env_util import make_vec_env
 
@@ -65,15 +83,16 @@ def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
     """The model of ``agent`` with thesis sizes (HGT layers per graph encoder:
     ``graph_layers``; the extractor's ``acting_memo``) on a fresh VecEnv."""
     from sb3_essgg.features import ESSGGExtractor
-    from sb3_essgg.zoo import ZOO_ALGOS
-    from sb3_essgg.zoo.thesis import thesis_hyperparams
 
+    api = _package_api()
+    # only a non-default memo setting is passed, so that code without the memo builds too
+    memo_kwargs = {} if acting_memo else {"acting_memo": False}
     if agent in ("sb3_a2c", "recurrent_ppo"):
         env = _env(vision, n_envs, scenes, 0.014, seed)
         extractor = dict(features_extractor_class=ESSGGExtractor,
                          features_extractor_kwargs={"vision": vision,
                                                     "graph_layers": graph_layers,
-                                                    "acting_memo": acting_memo},
+                                                    **memo_kwargs},
                          net_arch={"pi": [512, 512], "vf": [512, 512]})
         common = dict(learning_rate=1e-4, n_steps=40, gamma=0.99, gae_lambda=1.0, vf_coef=1.0,
                       ent_coef=0.03, max_grad_norm=0.5, seed=seed, device="cpu")
@@ -88,7 +107,7 @@ def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
                                                n_lstm_layers=2), **common)
     algo, sequence_model = agent.rsplit("_", 1)
     algo = "recurrent_a2c" if algo == "a2c" else algo
-    hp = thesis_hyperparams(algo, sequence_model, vision)
+    hp = api["thesis_hyperparams"](algo, sequence_model, vision)
     env = _env(vision, n_envs, scenes, hp["env_kwargs"]["step_penalty"], seed)
     skip = {"policy", "n_timesteps", "n_envs", "env_kwargs", "env_wrapper", "callback",
             "monitor_kwargs"}  # zoo-only keys
@@ -96,19 +115,17 @@ def build(agent: str, vision: str, n_envs: int, scenes: str, seed: int = 0,
     if reinforce_episodes and algo == "reinforce":
         kwargs["n_episodes"] = reinforce_episodes
     kwargs["policy_kwargs"]["features_extractor_kwargs"].update(graph_layers=graph_layers,
-                                                                acting_memo=acting_memo)
-    return ZOO_ALGOS[algo]("SequencePolicy", env, seed=seed, device="cpu", **kwargs)
+                                                                **memo_kwargs)
+    return api["ZOO_ALGOS"][algo]("SequencePolicy", env, seed=seed, device="cpu", **kwargs)
 
 
 def _loss_of_batch(model: Any) -> Any:
     """Forward pass of the last update's batch as one scalar (all outputs contribute)."""
-    from sb3_essgg.recurrent_a2c import RecurrentA2C
-    from sb3_essgg.reinforce import REINFORCE
-
-    if isinstance(model, RecurrentA2C):
+    api = _package_api()
+    if isinstance(model, api["RecurrentA2C"]):
         values, log_prob, entropy = model.evaluate_rollout(model.rollout_buffer.sequences())
         return values.mean() + log_prob.mean() + entropy.mean()
-    if isinstance(model, REINFORCE):
+    if isinstance(model, api["REINFORCE"]):
         log_prob, entropy = model.evaluate_batch(model.rollout_buffer.batch())
         return log_prob.mean() + entropy.mean()
     data = next(model.rollout_buffer.get(model.n_steps * model.n_envs))
@@ -122,20 +139,18 @@ def _loss_of_batch(model: Any) -> Any:
 
 
 def _batch_steps(model: Any) -> int:
-    from sb3_essgg.reinforce import REINFORCE
-
-    if isinstance(model, REINFORCE):
+    if isinstance(model, _package_api()["REINFORCE"]):
         return int(model.rollout_buffer.batch().lengths.sum())
     return model.n_steps * model.n_envs
 
 
 def measure(model: Any, iterations: int, warmup: int = 1, repeats: int = 3) -> dict[str, Any]:
     """Time ``warmup`` + ``iterations`` learn iterations and the fwd+bwd limit."""
-    from sb3_essgg.callbacks import ActingMemoCallback
-
+    memo_callback = _package_api()["ActingMemoCallback"]
     # SB3's algorithms act with the memo through the callback (as the zoo configs list it);
     # this project's algorithms open it themselves, and it does nothing with acting_memo=False
-    _, callback = model._setup_learn(10**9, ActingMemoCallback(), reset_num_timesteps=True)
+    _, callback = model._setup_learn(10**9, memo_callback and memo_callback(),
+                                     reset_num_timesteps=True)
     callback.on_training_start(locals(), globals())
     rollout, update, steps, batch = [], [], 0, []
     extractor, policy = model.policy.features_extractor, model.policy

@@ -150,6 +150,34 @@ def test_fast_hgt_acting_path_equals_training_path_across_fused_adam_updates():
     assert (after - before).abs().max() > 1e-3
 
 
+def test_fast_hgt_no_grad_matrices_follow_new_parameter_storage():
+    """Without gradients the layer reads per-type views of its relation matrices, kept
+    between calls; a parameter given new storage (``.data =``, as ``load_state_dict`` with
+    ``assign=True`` or a device move does) must be read anew, in-place writes are seen."""
+    meta = (["o"], [("o", f"r{i}", "o") for i in range(4)])
+    ref, fast = _hgt_pair(meta)
+    x, ei = torch.randn(12, 32), torch.randint(0, 12, (2, 20))
+    args = (x, ei, torch.tensor([1] * 12 + [2] * 8))
+    with torch.no_grad():
+        first = fast.forward_single(*args)  # fills the views
+        # a copy reads its own parameters, not the views of the original's
+        twin = copy.deepcopy(fast)
+        twin.k_rel.weight.zero_()
+        assert (twin.forward_single(*args) - first).abs().max() > 1e-3
+        torch.testing.assert_close(fast.forward_single(*args), first)
+        for p in (fast.k_rel.weight, fast.v_rel.weight):
+            p.data = p.data * 0.5 + 0.25  # new storage
+        want = fast.forward_single(*args)
+    torch.testing.assert_close(want, fast.forward_single(*args).detach())  # grad path
+    with torch.no_grad():
+        fast.v_rel.weight.mul_(-1.0)  # in place
+        flipped = fast.forward_single(*args)
+    torch.testing.assert_close(flipped, fast.forward_single(*args).detach())
+    assert (flipped - want).abs().max() > 1e-3
+    assert (want - ref({"o": x}, {("o", "r1", "o"): ei[:, :12],
+                                  ("o", "r2", "o"): ei[:, 12:]})["o"]).abs().max() > 1e-3
+
+
 def test_edge_vectors_equal_projection_of_the_concatenation():
     torch.manual_seed(0)
     enc = GraphEncoder(hidden=16, heads=2)

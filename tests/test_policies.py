@@ -136,6 +136,29 @@ def test_memory_resets_at_episode_boundaries_inside_a_batch(sequence_model: str)
     assert not torch.allclose(cont[:, 1], out[:, 1], atol=1e-4)  # env 1 never restarts
 
 
+def test_lstm_single_step_equals_the_sequence_kernel() -> None:
+    """One step (acting) runs the cell layer by layer; it must equal ``nn.LSTM`` on the same
+    step, with the memory zeroed where an episode starts, with and without gradients."""
+    torch.manual_seed(5)
+    core = LSTMCore(6, 16, 2)
+    x, starts = torch.randn(1, 3, 6), torch.tensor([[0.0, 1.0, 0.0]])
+    h, c = torch.randn(2, 3, 16), torch.randn(2, 3, 16)
+    keep = (1 - starts).view(1, 3, 1)
+    want, (want_h, want_c) = core.lstm(x, (h * keep, c * keep))
+    out, (got_h, got_c) = core(x, starts, (h, c))
+    for got, ref in ((out, want), (got_h, want_h), (got_c, want_c)):
+        torch.testing.assert_close(got, ref, atol=TOL, rtol=TOL)
+    out.sum().backward()
+    grads = [p.grad.clone() for p in core.parameters()]
+    core.zero_grad()
+    want.sum().backward()
+    for got, ref in zip(grads, (p.grad for p in core.parameters()), strict=True):
+        torch.testing.assert_close(got, ref, atol=TOL, rtol=TOL)
+    with torch.no_grad():
+        torch.testing.assert_close(core(x, starts, (h, c))[0], want.detach(), atol=TOL, rtol=TOL)
+    assert not torch.allclose(out[0, 1], core(x, torch.zeros(1, 3), (h, c))[0][0, 1], atol=1e-4)
+
+
 def test_thesis_architecture() -> None:
     for model in ("lstm", "transformer"):
         p = SequenceActorCriticPolicy(BOX, ACTIONS, lambda _: 1e-4, sequence_model=model,

@@ -103,6 +103,40 @@ class FastHGTConv(HGTConv):
         # HeteroDictLinear's one Linear of the node type, without dictionaries
         return self.kqv_lin.lins[node_type or self.node_types[0]](x)
 
+    def __getstate__(self) -> dict:
+        # copies and pickles rebuild the views of _relation_matrices from their own parameters
+        state = super().__getstate__()
+        state.pop("_relation_cache", None)
+        return state
+
+    def _relation_matrices(self) -> tuple[tuple[Tensor, list[Tensor]],
+                                          tuple[Tensor, list[Tensor]]]:
+        """The key and value relation matrices, each as ``(weight (H, T, D, D), per type)``:
+        keys transposed (queries are transformed by W_k[r]ᵀ), and ``per type`` the T views
+        (H, D, D) of ``weight`` that :meth:`_TypeBlocks.matmul` reads without gradients.
+
+        The views are kept while the parameters keep their storage: they share it, so they
+        show every in-place update (fused Adam's too, which bumps no version), and a parameter
+        given new storage (``.data =``, ``.to``) has a new address while the old storage is
+        held by these views. At batch 1, indexing 10–20 types per matmul in Python cost about
+        as much as the matmuls themselves.
+        """
+        h, n_types = self.heads, len(self.edge_types)
+        d = self.out_channels // h
+        key = (self.k_rel.weight.data_ptr(), self.v_rel.weight.data_ptr())
+        cached = self.__dict__.get("_relation_cache")
+        if cached is not None and cached[0] == key and not torch.is_grad_enabled():
+            return cached[1]
+        # HeteroLinear's type index is head·n_types + r
+        wk = self.k_rel.weight.view(h, n_types, d, d).transpose(-1, -2)
+        wv = self.v_rel.weight.view(h, n_types, d, d)
+        if torch.is_grad_enabled():  # the views would carry this call's autograd graph
+            return (wk, []), (wv, [])
+        with torch.no_grad():
+            out = (wk, list(wk.unbind(1))), (wv, list(wv.unbind(1)))
+        self.__dict__["_relation_cache"] = (key, out)
+        return out
+
     def _skip(self, node_type: str, out: Tensor, x: Tensor) -> Tensor:
         if out.size(-1) == x.size(-1):
             alpha = self.skip[node_type].sigmoid()
@@ -120,7 +154,6 @@ class FastHGTConv(HGTConv):
         h, d = self.heads, self.out_channels // self.heads
         if src.numel() == 0:  # no edges: every node aggregates nothing, as in HGTConv
             return kqv.new_zeros(n_nodes, self.out_channels)
-        n_types = len(self.edge_types)
         k, q, v = kqv.view(-1, 3, h, d).permute(1, 2, 0, 3).unbind(0)  # (H, R, D) each
         # Groups = distinct (edge type, destination), sorted by type. Keys: q_i·(k_j W_k[r]) =
         # (q_i W_k[r]ᵀ)·k_j, so queries are transformed once per group; values are summed per
@@ -129,19 +162,18 @@ class FastHGTConv(HGTConv):
         g_dst = groups % n_nodes
         g_row = g_dst if out_rows is None else out_rows.index_select(0, g_dst)
         blocks = _TypeBlocks(groups // n_nodes)
-        wk = self.k_rel.weight.view(h, n_types, d, d)  # HeteroLinear type = head·n_types + r
-        wv = self.v_rel.weight.view(h, n_types, d, d)
-        q_rel = blocks.matmul(q.index_select(1, g_row), wk.transpose(-1, -2))  # (H, G, D)
+        wk, wv = self._relation_matrices()
+        q_rel = blocks.matmul(q.index_select(1, g_row), *wk)  # (H, G, D)
         # Only the present types' priors enter the graph: an absent type's prior keeps no
         # gradient (None, as in HGTConv), so optimisers skip it as they do today.
         p = torch.cat([self.p_rel["__".join(self.edge_types[t])]
-                       for t in blocks.present.tolist()])  # (P, H)
+                       for t in blocks.present_list])  # (P, H)
         p = p.t().index_select(1, blocks.position.index_select(0, group_of_edge))  # (H, L)
         alpha = (q_rel.index_select(1, group_of_edge) * k.index_select(1, src)).sum(-1)
         alpha = softmax(alpha * p / math.sqrt(d), dst, num_nodes=n_nodes, dim=1)  # (H, L)
         msg = v.index_select(1, src) * alpha.unsqueeze(-1)  # (H, L, D)
         summed = scatter(msg, group_of_edge, dim=1, dim_size=groups.numel(), reduce="sum")
-        out = scatter(blocks.matmul(summed, wv), g_dst, dim=1, dim_size=n_nodes, reduce="sum")
+        out = scatter(blocks.matmul(summed, *wv), g_dst, dim=1, dim_size=n_nodes, reduce="sum")
         return out.permute(1, 0, 2).reshape(n_nodes, self.out_channels)
 
 
@@ -156,7 +188,7 @@ class _TypeBlocks:
 
     def __init__(self, types: Tensor) -> None:
         self.present, counts = torch.unique_consecutive(types, return_counts=True)
-        self.sizes = counts.tolist()
+        self.present_list, self.sizes = self.present.tolist(), counts.tolist()
         n, n_present, device = types.numel(), len(self.sizes), types.device
         self.position = torch.repeat_interleave(torch.arange(n_present, device=device), counts,
                                                 output_size=n)
@@ -168,8 +200,9 @@ class _TypeBlocks:
             shift = torch.arange(n_present, device=device) * self.longest - starts
             self.slot = torch.arange(n, device=device) + shift.index_select(0, self.position)
 
-    def matmul(self, rows: Tensor, weight: Tensor) -> Tensor:
-        """rows (H, G, D) × weight (H, T, D, D) of each row's type → (H, G, D)."""
+    def matmul(self, rows: Tensor, weight: Tensor, per_type: list[Tensor]) -> Tensor:
+        """rows (H, G, D) × weight (H, T, D, D) of each row's type → (H, G, D); without
+        gradients ``per_type`` gives type t's matrices (H, D, D) as ``per_type[t]``."""
         h, n, d = rows.shape
         if self.padded:
             p = len(self.sizes)
@@ -182,6 +215,6 @@ class _TypeBlocks:
             # zero-filled full-size gradient per type.
             mats = weight.index_select(1, self.present).unbind(1)
         else:  # no gradient: read the matrices in place, no copies
-            mats = [weight[:, t] for t in self.present.tolist()]
+            mats = [per_type[t] for t in self.present_list]
         return torch.cat([torch.bmm(part, m) for part, m in
                           zip(rows.split(self.sizes, 1), mats, strict=True)], 1)

@@ -100,6 +100,8 @@ class LSTMCore(SequenceCore):
                 return_state: bool = True) -> tuple[torch.Tensor, SeqState]:
         h, c = state
         starts = episode_starts.to(x.dtype)
+        if x.shape[0] == 1:
+            return self._step(x[0], starts[0], h, c)
         cuts = [0, *torch.nonzero(starts[1:].any(dim=1)).flatten().add(1).tolist(), x.shape[0]]
         outs = []
         # oneDNN's LSTM re-lays out its weights on every call, which costs more than it saves
@@ -110,6 +112,21 @@ class LSTMCore(SequenceCore):
                 out, (h, c) = self.lstm(x[a:b], (h * keep, c * keep))
                 outs.append(out)
         return torch.cat(outs) if len(outs) > 1 else outs[0], (h, c)
+
+    def _step(self, x: torch.Tensor, starts: torch.Tensor, h: torch.Tensor, c: torch.Tensor
+              ) -> tuple[torch.Tensor, SeqState]:
+        """One time step (acting): x (B, in_dim), starts (B,), h/c (n_layers, B, hidden) →
+        ((1, B, hidden), (h, c)). ``nn.LSTM``'s own cell kernel layer by layer: the same
+        arithmetic without its sequence machinery, which costs more than the cell at T = 1."""
+        keep = (1.0 - starts).view(-1, 1)
+        hs, cs = [], []
+        for layer in range(self.lstm.num_layers):
+            weights = [getattr(self.lstm, f"{name}_l{layer}") for name in
+                       ("weight_ih", "weight_hh", "bias_ih", "bias_hh")]
+            x, c_new = torch.lstm_cell(x, (h[layer] * keep, c[layer] * keep), *weights)
+            hs.append(x)
+            cs.append(c_new)
+        return x.unsqueeze(0), (torch.stack(hs), torch.stack(cs))
 
 
 def sinusoidal_encoding(pos: torch.Tensor, dim: int) -> torch.Tensor:
