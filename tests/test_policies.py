@@ -159,6 +159,49 @@ def test_lstm_single_step_equals_the_sequence_kernel() -> None:
     assert not torch.allclose(out[0, 1], core(x, torch.zeros(1, 3), (h, c))[0][0, 1], atol=1e-4)
 
 
+def test_lstm_replay_equals_step_by_step_with_resets() -> None:
+    """A replay runs each episode segment as a packed sequence: outputs, final memory and
+    every gradient equal nn.LSTM stepped one step at a time per env, its memory zeroed at
+    each episode start (starts at step 0 and inside the batch, an env without any)."""
+    torch.manual_seed(6)
+    core = LSTMCore(6, 16, 2)
+    steps, envs = 9, 3
+    x = torch.randn(steps, envs, 6, requires_grad=True)
+    h = torch.randn(2, envs, 16, requires_grad=True)
+    c = torch.randn(2, envs, 16)
+    starts = starts_with(steps, envs, {0: [4, 5], 1: [8]})
+    starts[0, 2] = 0  # env 2 continues its episode through the whole batch
+    weights = torch.linspace(-1, 1, steps * envs * 16).view(steps, envs, 16)
+
+    def grads(loss: torch.Tensor) -> list[torch.Tensor]:
+        core.zero_grad()
+        x.grad = h.grad = None
+        loss.backward()
+        return [x.grad.clone(), h.grad.clone()] + [p.grad.clone() for p in core.parameters()]
+
+    out, (got_h, got_c) = core(x, starts, (h, c))
+    got = grads((out * weights).sum() + got_h.sum())
+    want_out, want_h, want_c = [], [], []
+    for env in range(envs):
+        state = (h[:, env:env + 1], c[:, env:env + 1])
+        rows = []
+        for t in range(steps):
+            if starts[t, env]:
+                state = tuple(torch.zeros_like(s) for s in state)
+            row, state = core.lstm(x[t:t + 1, env:env + 1], state)
+            rows.append(row)
+        want_out.append(torch.cat(rows))
+        want_h.append(state[0])
+        want_c.append(state[1])
+    want_out, want_h = torch.cat(want_out, 1), torch.cat(want_h, 1)
+    torch.testing.assert_close(out, want_out, atol=TOL, rtol=TOL)
+    torch.testing.assert_close(got_h, want_h, atol=TOL, rtol=TOL)
+    torch.testing.assert_close(got_c, torch.cat(want_c, 1), atol=TOL, rtol=TOL)
+    for a, b in zip(got, grads((want_out * weights).sum() + want_h.sum()), strict=True):
+        torch.testing.assert_close(a, b, atol=TOL, rtol=TOL)
+    assert got[1][:, 0].abs().max() == 0 and got[1][:, 2].abs().max() > 1e-3  # reset vs carried
+
+
 def test_thesis_architecture() -> None:
     for model in ("lstm", "transformer"):
         p = SequenceActorCriticPolicy(BOX, ACTIONS, lambda _: 1e-4, sequence_model=model,

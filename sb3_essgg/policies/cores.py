@@ -79,8 +79,10 @@ class LSTMCore(SequenceCore):
     """Multi-layer LSTM whose state is zeroed where an episode starts, also inside a replayed
     batch (the thesis code replayed from the end-of-episode state instead).
 
-    Time is cut only where some env starts an episode, so a rollout of T steps costs one
-    ``nn.LSTM`` call per boundary rather than one per step.
+    A replay of T > 1 steps runs every episode segment (an env's steps from one start to the
+    next) as its own sequence of one packed ``nn.LSTM`` call: a segment that begins inside the
+    batch starts from zeros, the first of each env from the given state. Sequential steps
+    are then the longest segment, not T, and there is one call instead of one per boundary.
 
     :param in_dim: width of the per-step features.
     :param hidden: hidden size (thesis: 512).
@@ -102,16 +104,37 @@ class LSTMCore(SequenceCore):
         starts = episode_starts.to(x.dtype)
         if x.shape[0] == 1:
             return self._step(x[0], starts[0], h, c)
-        cuts = [0, *torch.nonzero(starts[1:].any(dim=1)).flatten().add(1).tolist(), x.shape[0]]
-        outs = []
-        # oneDNN's LSTM re-lays out its weights on every call, which costs more than it saves
-        # on the short calls here (one step; a replay cut at episode starts): native kernel.
+        n_steps, batch = starts.shape
+        # Segments in env-major order: flat index b·T + t of each segment's first step.
+        new = starts.t().bool()
+        new[:, 0] = True  # every env's first step opens a segment (its memory or zeros)
+        first = torch.nonzero(new.reshape(-1)).flatten()
+        lengths = torch.diff(first, append=first.new_tensor([batch * n_steps]))
+        seg_env, seg_t0 = first // n_steps, first % n_steps
+        seg_of = torch.cumsum(new.reshape(-1).long(), 0) - 1  # (B·T,) segment of each step
+        # initial memory: the given one (zeroed where the first step starts an episode) for
+        # an env's first segment, zeros for a segment that starts inside the batch
+        keep = ((1.0 - starts[0]).index_select(0, seg_env) * (seg_t0 == 0)).view(1, -1, 1)
+        h0, c0 = h.index_select(1, seg_env) * keep, c.index_select(1, seg_env) * keep
+        # (longest, segments) grid of time-major input rows; rows past a segment's end are
+        # any valid row (packing never reads them)
+        longest, n_seg = int(lengths.max()), first.numel()
+        t = (seg_t0 + torch.arange(longest, device=x.device).view(-1, 1)).clamp(max=n_steps - 1)
+        rows = (t * batch + seg_env).reshape(-1)
+        padded = x.reshape(n_steps * batch, -1).index_select(0, rows).view(longest, n_seg, -1)
+        packed = nn.utils.rnn.pack_padded_sequence(padded, lengths.cpu(), enforce_sorted=False)
+        # oneDNN's LSTM re-lays out its weights on every call and does not take packed
+        # sequences: native kernel.
         with _mkldnn(False):
-            for a, b in zip(cuts[:-1], cuts[1:], strict=False):
-                keep = (1.0 - starts[a]).view(1, -1, 1)
-                out, (h, c) = self.lstm(x[a:b], (h * keep, c * keep))
-                outs.append(out)
-        return torch.cat(outs) if len(outs) > 1 else outs[0], (h, c)
+            out, (h, c) = self.lstm(packed, (h0.contiguous(), c0.contiguous()))
+        out = nn.utils.rnn.pad_packed_sequence(out, total_length=longest)[0]
+        # back to (T, B): step t of env b is row t − t0 of its segment
+        seg = seg_of.view(batch, n_steps).t().reshape(-1)  # time-major
+        step = torch.arange(n_steps, device=x.device).repeat_interleave(batch)
+        out = out.reshape(longest * n_seg, -1).index_select(
+            0, (step - seg_t0.index_select(0, seg)) * n_seg + seg)
+        last = seg_of.view(batch, n_steps)[:, -1]  # each env's last segment holds its state
+        return out.view(n_steps, batch, -1), (h.index_select(1, last), c.index_select(1, last))
 
     def _step(self, x: torch.Tensor, starts: torch.Tensor, h: torch.Tensor, c: torch.Tensor
               ) -> tuple[torch.Tensor, SeqState]:
