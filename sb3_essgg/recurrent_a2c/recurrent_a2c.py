@@ -128,7 +128,7 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
             self._last_obs = new_obs
             self._last_episode_starts = dones
             self._last_seq_state = state
-        with torch.no_grad():
+        with torch.inference_mode():  # as _act: the same memo tables, no mode switch
             last_values = self.policy.predict_values(
                 obs_as_tensor(new_obs, self.device), state,
                 torch.as_tensor(dones, dtype=torch.float32, device=self.device))
@@ -147,7 +147,7 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
                     and info.get("terminal_observation") is not None):
                 continue
             terminal_obs = self.policy.obs_to_tensor(info["terminal_observation"])[0]
-            with torch.no_grad():
+            with torch.inference_mode():
                 value = self.policy.predict_values(
                     terminal_obs, select_state(state, idx),
                     torch.zeros(1, device=self.device))[0]
