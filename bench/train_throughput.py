@@ -24,6 +24,9 @@ update's forward + backward share (``limit_fwd_bwd`` × ``trained_steps_fraction
 trained per step acted: below 1 for REINFORCE with several envs, which drops the episodes still
 running at an update); ``overhead_fraction`` = 1 − model work ÷
 measured ms per step (target ≤ 0.15); ``protocol_minutes`` (= ``thesis_protocol_min``).
+
+The script also times checkouts from before the sb3-contrib-like layout (``PYTHONPATH`` set to
+one), so old and new code can be compared side by side with the same measurement.
 """
 
 from __future__ import annotations
