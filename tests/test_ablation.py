@@ -152,3 +152,12 @@ def test_ray_backend_and_shards_land_in_one_folder(tmp_path):
     assert sorted(p.name for p in (out / "runs").iterdir()) == [
         "a2c_lstm-every_step-s0", "reinforce_lstm-every_step-s0"]
     assert all((p / "result.json").is_file() for p in (out / "runs").iterdir())
+
+
+def test_resumed_segments_never_reuse_another_seeds_seed():
+    from sb3_essgg.experiments.runs import segment_seed
+
+    seeds = {(s, k): segment_seed(s, k) for s in range(50) for k in range(8)}
+    assert all(seeds[(s, 0)] == s for s in range(50))  # a run that never stopped: its seed
+    assert len(set(seeds.values())) == len(seeds)  # seed 1's 2nd segment is not seed 2's 1st
+    assert segment_seed(3, 2) == segment_seed(3, 2) and 0 <= segment_seed(3, 2) < 2**31

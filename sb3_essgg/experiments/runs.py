@@ -21,7 +21,7 @@ skipped. A run folder trained with other settings is refused
 (:class:`~.specs.RunSettingsError`: the folder and the differing settings). Otherwise
 training continues from the newest checkpoint (the zoo's ``--save-freq`` files or a
 segment's final model) for the remaining steps, as a new zoo experiment (``-i CHECKPOINT``);
-the env and RNG restart from ``seed`` plus the segment number. Evaluation tables that are
+the env and RNG restart from a seed of its own (:func:`segment_seed`). Evaluation tables that are
 current are kept; missing, unreadable, stale or short ones are recomputed (with a warning
 saying why).
 """
@@ -138,6 +138,15 @@ def _conf_text(spec: RunSpec) -> str:
             f"    overrides={spec.block_overrides()!r})}}\n")
 
 
+def segment_seed(seed: int, segment: int) -> int:
+    """The zoo seed of a run's training segment ``segment`` (0: the first): the run's seed,
+    then seeds drawn from ``SeedSequence([seed, segment])``. Not ``seed + segment``: that would
+    give seed 1's resumed segment the seed of seed 2's first, two runs training alike."""
+    if segment == 0:
+        return int(seed)
+    return int(np.random.SeedSequence([int(seed), int(segment)]).generate_state(1)[0] >> 1)
+
+
 def train(spec: RunSpec, run_dir: Path, progress_bar: bool = False) -> int:
     """Train (or continue training) the run to ``spec.timesteps``; returns the steps done."""
     from sb3_essgg.zoo.cli import train_main
@@ -157,7 +166,7 @@ def train(spec: RunSpec, run_dir: Path, progress_bar: bool = False) -> int:
     existing = {p.name for p in (logs / algo).glob(f"{ENV_ID}_*")}
     argv = ["--algo", algo, "--env", ENV_ID, "--conf-file", str(conf),
             "-n", str(spec.timesteps - done), "-f", str(logs),
-            "--seed", str(spec.seed + len(progress["segments"])),
+            "--seed", str(segment_seed(spec.seed, len(progress["segments"]))),
             "--num-threads", str(WORKER_THREADS),
             "--save-freq", str(spec.save_freq), "--eval-freq", "-1", "--verbose", "1",
             "-tb", str(run_dir / "tb")]
