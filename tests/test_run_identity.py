@@ -226,9 +226,10 @@ def test_corrupt_or_missing_table_is_named_in_the_report(tmp_path, preset, no_tr
     text = Path(write_report(out)).read_text()
     assert "## Left out of this report" in text and "test_oracle.csv" in text
     results = pd.read_csv(out / "report" / "results.csv")
-    assert results.query("who == 'oracle'")["split"].tolist() == ["train"]
-    assert results.query("who == 'a2c_lstm'")["split"].tolist() == [
-        "train (training episodes)", "test"]
+    oracle_splits = results.query("who == 'oracle'")["split"].tolist()
+    assert "test" not in oracle_splits and "train" in oracle_splits  # only test was left out
+    assert sorted(results.query("who == 'a2c_lstm'")["split"]) == [
+        "test", "test-d4", "train (training episodes)"]  # the corrupt train table left out
 
 
 def test_report_leaves_out_a_run_finished_with_other_settings_than_planned(

@@ -166,12 +166,15 @@ def test_repo_hyperparams_build_and_learn(conf):
         hp["n_steps"] = 8
     if "batch_size" in hp:
         hp["batch_size"] = 8
+    dagger = 8 if "dagger_states" in hp else 0  # DAggerPPO: 8 expert-labelled steps first
+    if dagger:
+        hp.update(dagger_states=dagger, dagger_iterations=1, bc_epochs=1)
     env = gym.make("ESSGG-v0", **env_kwargs)
     model = algo(hp.pop("policy"), wrap(env) if wrap else env, policy_kwargs=pk,
                  device="cpu", seed=0, **hp)
     before = [p.detach().clone() for p in model.policy.parameters()]
-    model.learn(16)
-    assert model.num_timesteps >= 16 and model._n_updates >= 1
+    model.learn(16 + dagger)
+    assert model.num_timesteps >= 16 + dagger and model._n_updates >= 1
     assert any(not torch.equal(a, b) for a, b in zip(before, model.policy.parameters(),
                                                       strict=True)), "no parameter changed"
 
