@@ -10,13 +10,13 @@ import sb3_essgg  # noqa: F401
 from sb3_essgg.scenes import SPLITS, load_scene, resolve_scenes
 from sb3_essgg.scenes.augment import (
     D4,
-    augmented_scene_paths,
     symmetry_tag,
     transform_action,
     transform_heading,
     transform_scene,
     transform_xz,
 )
+from sb3_essgg.scenes.catalog import augmented_scene_paths
 from sb3_essgg.scenes.scene import save_scene
 
 

@@ -11,8 +11,9 @@ depends on left / right or on a compass direction, so a mirror leaves every rela
 
 Under a mirror the agent's actions map too: MoveLeft ↔ MoveRight, RotateLeft ↔ RotateRight
 (:func:`transform_action`); rotations keep the actions. Training uses
-:func:`augmented_scene_paths`, which refuses the test kitchens; the test kitchens' symmetries are
-an evaluation split only (``test-d4``, :func:`symmetric_scene_paths`): layouts never trained on,
+:func:`~sb3_essgg.scenes.catalog.augmented_scene_paths`, which refuses the test kitchens; the
+test kitchens' symmetries are an evaluation split only (``test-d4``,
+:func:`~sb3_essgg.scenes.catalog.symmetric_scene_paths`): layouts never trained on,
 on which a policy that learned the training kitchens' orientation ("turn left first") fails.
 """
 
@@ -20,11 +21,11 @@ from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from sb3_essgg.scenes.catalog import SPLITS, resolve_scenes
 from sb3_essgg.scenes.scene import N_HEADINGS, RELATION_TYPES, Scene, save_scene
 
 #: The 8 symmetries as (mirror, quarter_turns); (False, 0) is the identity.
@@ -106,12 +107,13 @@ def _cache_dir() -> Path:
     return Path(root) / "augmented"
 
 
-def symmetric_scene_paths(split: str, out_dir: str | os.PathLike | None = None) -> list[str]:
-    """Every scene of ``split`` under all 8 symmetries as ``.scene.npz`` files (written once,
-    keyed by the source file's content) and their paths, each kitchen's original first. For
-    evaluation on layouts never trained on (the ``test-d4`` split); training uses
-    :func:`augmented_scene_paths`, which refuses the test kitchens."""
-    scenes = resolve_scenes(split)
+def symmetric_variant_paths(scenes: Sequence[Scene], out_dir: str | os.PathLike | None = None
+                            ) -> list[str]:
+    """Every scene of ``scenes`` under all 8 symmetries as ``.scene.npz`` files (written once,
+    keyed by the source file's content) and their paths, each kitchen's original first. By
+    split name: :func:`sb3_essgg.scenes.catalog.symmetric_scene_paths` (evaluation, the
+    ``test-d4`` split) and :func:`~sb3_essgg.scenes.catalog.augmented_scene_paths` (training,
+    refuses the test kitchens)."""
     out = Path(out_dir) if out_dir is not None else _cache_dir()
     out.mkdir(parents=True, exist_ok=True)
     paths: list[str] = []
@@ -127,14 +129,3 @@ def symmetric_scene_paths(split: str, out_dir: str | os.PathLike | None = None) 
                 save_scene(transform_scene(scene, mirror, turns), path)
             paths.append(str(path))
     return paths
-
-
-def augmented_scene_paths(split: str = "train", out_dir: str | os.PathLike | None = None
-                          ) -> list[str]:
-    """The training kitchens of ``split`` under all 8 symmetries (:func:`symmetric_scene_paths`)
-    — pass them as the env's ``scenes``. Refuses any test kitchen."""
-    test = [s.name for s in resolve_scenes(split) if s.name in SPLITS["test"]]
-    if test:
-        raise ValueError(f"augmented_scene_paths({split!r}): {test} are test kitchens; "
-                         "augmentation is for training kitchens only")
-    return symmetric_scene_paths(split, out_dir)

@@ -8,6 +8,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
+from sb3_essgg.scenes.augment import symmetric_variant_paths
 from sb3_essgg.scenes.scene import Scene, read_scene_file
 
 DATA_DIR = Path(__file__).parent / "data"
@@ -91,8 +92,6 @@ def resolve_scenes(spec: Any) -> list[Scene]:
                              f"{_EXPECTED}")
         text = os.fspath(item)
         if text in SYMMETRIC_SPLITS:
-            from sb3_essgg.scenes.augment import symmetric_scene_paths  # imports this module
-
             expanded.extend(symmetric_scene_paths(SYMMETRIC_SPLITS[text]))
             continue
         expanded.extend(SPLITS.get(text, (text,)))
@@ -103,6 +102,24 @@ def resolve_scenes(spec: Any) -> list[Scene]:
     if len(set(names)) != len(names):
         raise ValueError(f"scene list {names} names a scene twice")
     return scenes
+
+
+def symmetric_scene_paths(split: str, out_dir: str | os.PathLike | None = None) -> list[str]:
+    """Every kitchen of ``split`` under the 8 grid symmetries, as files
+    (:func:`~sb3_essgg.scenes.augment.symmetric_variant_paths`): the evaluation layouts of
+    :data:`SYMMETRIC_SPLITS`."""
+    return symmetric_variant_paths(resolve_scenes(split), out_dir)
+
+
+def augmented_scene_paths(split: str = "train", out_dir: str | os.PathLike | None = None
+                          ) -> list[str]:
+    """The training kitchens of ``split`` under all 8 symmetries — pass them as the env's
+    ``scenes``. Refuses any test kitchen: augmentation is for training only."""
+    test = [s.name for s in resolve_scenes(split) if s.name in SPLITS["test"]]
+    if test:
+        raise ValueError(f"augmented_scene_paths({split!r}): {test} are test kitchens; "
+                         "augmentation is for training kitchens only")
+    return symmetric_scene_paths(split, out_dir)
 
 
 def scene_spec(scene: Scene) -> str:

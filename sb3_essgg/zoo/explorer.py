@@ -32,7 +32,7 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
         rho / beta: :class:`RecallReward` per-step cost and mean-visibility weight
             (``reward="recall"``); ``step_penalty`` is the thesis ρ (``reward="thesis"``).
         augment: train on the 10 training kitchens under the 8 grid symmetries (80 scenes,
-            :func:`sb3_essgg.scenes.augment.augmented_scene_paths`); evaluation still uses the
+            :func:`sb3_essgg.scenes.catalog.augmented_scene_paths`); evaluation still uses the
             original kitchens (``--scenes`` replaces ``scenes``).
         radius / view_depth: map half-size and view-cone depth in cells.
         n_timesteps: the zoo's default training length (``-n`` replaces it).
@@ -46,7 +46,7 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
         raise ValueError(f"reward={reward!r}: expected one of {REWARDS}")
     scenes: Any = "train"
     if augment:
-        from sb3_essgg.scenes.augment import augmented_scene_paths
+        from sb3_essgg.scenes.catalog import augmented_scene_paths
 
         scenes = augmented_scene_paths("train")
     wrappers: list[Any] = [{OBS_WRAPPER: {"radius": radius, "view_depth": view_depth}}]
