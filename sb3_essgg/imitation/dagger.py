@@ -193,6 +193,17 @@ class DAggerPPO(PPO):
         _, log_prob, _ = self.policy.evaluate_actions(obs, actions)
         return -log_prob.mean()
 
+    def _cloning_step(self, optimizer: torch.optim.Optimizer, idx: np.ndarray,
+                      weight: float = 1.0) -> float:
+        """One gradient step on ``weight`` × the cloning loss of the states ``idx`` (gradients
+        clipped to ``max_grad_norm``, as PPO's); returns the unweighted loss."""
+        loss = self._cloning_loss(idx)
+        optimizer.zero_grad()
+        (weight * loss).backward()
+        torch.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
+        optimizer.step()
+        return loss.item()
+
     def _clone(self, optimizer: torch.optim.Optimizer, epochs: int) -> float:
         """Behaviour cloning on the non-held-out states; the last epoch's mean loss."""
         self.policy.set_training_mode(True)
@@ -201,12 +212,8 @@ class DAggerPPO(PPO):
         for _ in range(epochs):
             losses, order = [], np.random.permutation(train)  # numpy seeded by set_random_seed
             for start in range(0, len(order), self.bc_batch_size):
-                loss = self._cloning_loss(order[start:start + self.bc_batch_size])
-                optimizer.zero_grad()
-                loss.backward()
-                torch.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
-                optimizer.step()
-                losses.append(loss.item())
+                losses.append(self._cloning_step(optimizer,
+                                                 order[start:start + self.bc_batch_size]))
         return float(np.mean(losses)) if losses else float("nan")
 
     @torch.no_grad()
@@ -244,10 +251,6 @@ class DAggerPPO(PPO):
             return
         train, losses = self._train_indices(), []
         for _ in range(self.imitation_batches):
-            loss = weight * self._cloning_loss(np.random.choice(train, self.batch_size))
-            self.policy.optimizer.zero_grad()
-            loss.backward()
-            torch.nn.utils.clip_grad_norm_(self.policy.parameters(), self.max_grad_norm)
-            self.policy.optimizer.step()
-            losses.append(loss.item() / weight)
+            losses.append(self._cloning_step(self.policy.optimizer,
+                                             np.random.choice(train, self.batch_size), weight))
         self.logger.record("dagger/imitation_loss", float(np.mean(losses)))
