@@ -22,9 +22,10 @@ from sb3_essgg.io import atomic_torch_save
 ENCODER_FORMAT = 1
 #: Extractor kwargs that fix the shape (or meaning) of its weights; must match on load.
 ARCH_KWARGS = ("vision", "vision_dim", "action_dim", "graph_hidden", "graph_heads",
-               "graph_layers")
+               "graph_layers", "node_frame")
+#: Also what a file written before a kwarg existed is read as having.
 _DEFAULTS = {"vision": "finetune", "vision_dim": 512, "action_dim": 32, "graph_hidden": 256,
-             "graph_heads": 4, "graph_layers": 2}
+             "graph_heads": 4, "graph_layers": 2, "node_frame": "world"}
 
 
 def arch_kwargs(extractor_kwargs: dict[str, Any]) -> dict[str, Any]:
@@ -90,8 +91,9 @@ def load_pretrained_encoder(extractor: nn.Module, path: str | os.PathLike,
     where = f"pretrained_encoder {str(path)!r}"
     problems = []
     saved, wanted = payload["extractor_kwargs"], arch_kwargs(extractor_kwargs)
-    problems += [f"kwarg {k}: file {saved.get(k)!r} vs extractor {wanted[k]!r}"
-                 for k in ARCH_KWARGS if saved.get(k) != wanted[k]]
+    saved = arch_kwargs(saved)
+    problems += [f"kwarg {k}: file {saved[k]!r} vs extractor {wanted[k]!r}"
+                 for k in ARCH_KWARGS if saved[k] != wanted[k]]
     obs_space = extractor._observation_space  # SB3's BaseFeaturesExtractor keeps the space
     for key, shape in payload["observation_shapes"].items():
         if key not in obs_space.spaces:

@@ -30,6 +30,7 @@ from torch import nn
 from sb3_essgg.envs.observation import GRAPH_KEYS
 from sb3_essgg.features.encoder_file import load_pretrained_encoder
 from sb3_essgg.features.graph_encoder import GraphEncoder
+from sb3_essgg.features.node_frame import egocentric_node_features, node_feature_count
 
 VISION_MODES = ("finetune", "frozen", "cached", "none")
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
@@ -100,13 +101,18 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         encoders reuse the vectors of graphs met earlier in the scope, and the GSSG encoder
         also computes only the node states not met (the same features to float rounding).
         Outside a scope, or False: every call computes everything.
+    :param node_frame: the frame of the node positions the graph encoders read: ``"world"``
+        (x, y, z, V as observed; thesis) or ``"egocentric"`` (ahead, right, distance, bearing,
+        height, V and the under-seen amount 1 − V/0.8 relative to the agent's ``pose``,
+        :mod:`~sb3_essgg.features.node_frame`).
     """
 
     def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",
                  vision_weights: str | None = None, vision_dim: int = 512,
                  action_dim: int = 32, graph_hidden: int = 256, graph_heads: int = 4,
                  graph_layers: int = 2, pretrained_encoder: str | None = None,
-                 keep_loaded_weights: bool = True, acting_memo: bool = True) -> None:
+                 keep_loaded_weights: bool = True, acting_memo: bool = True,
+                 node_frame: str = "world") -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
         needs = "rgb_features" if vision == "cached" else "rgb"
@@ -116,9 +122,11 @@ class ESSGGExtractor(BaseFeaturesExtractor):
             raise ValueError(f"vision={vision!r} needs the {needs!r} observation: {hint}, or "
                              "use vision='none'")
         n_actions = observation_space["last_action"].n
+        n_node_features = node_feature_count(node_frame)
         dim = action_dim + 2 * 2 * graph_hidden + (vision_dim if vision != "none" else 0)
         super().__init__(observation_space, features_dim=dim)
         self.vision = vision
+        self.node_frame = node_frame
         self.keep_loaded_weights = bool(keep_loaded_weights)
         #: submodule name ("" = the whole extractor) → the file its weights were loaded from.
         self.loaded_from: dict[str, str] = {}
@@ -134,14 +142,16 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         self.action_embedding = nn.Linear(n_actions, action_dim, bias=False)
         # the node-state memo pays on the GSSG only (its steps share most nodes)
         self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
-                                 reuse_graphs=acting_memo)
+                                 node_features=n_node_features, reuse_graphs=acting_memo)
         self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
-                                 reuse_graphs=acting_memo, reuse_states=acting_memo)
+                                 node_features=n_node_features, reuse_graphs=acting_memo,
+                                 reuse_states=acting_memo)
         self.pretrained_encoder = pretrained_encoder
         if pretrained_encoder is not None:  # imitation warm start (thesis 6.4.2)
             load_pretrained_encoder(self, pretrained_encoder, dict(
                 vision=vision, vision_dim=vision_dim, action_dim=action_dim,
-                graph_hidden=graph_hidden, graph_heads=graph_heads, graph_layers=graph_layers))
+                graph_hidden=graph_hidden, graph_heads=graph_heads, graph_layers=graph_layers,
+                node_frame=node_frame))
             self.loaded_from = {"": str(pretrained_encoder)}
 
     def apply(self, fn: Callable[[nn.Module], None]) -> ESSGGExtractor:
@@ -176,5 +186,8 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         batch = observations["pose"].shape[0]
         parts.append(self.action_embedding(observations["last_action"].float().reshape(batch, -1)))
         for name, enc in (("lssg", self.lssg), ("gssg", self.gssg)):
-            parts.append(enc(*(observations[f"{name}_{k}"] for k in GRAPH_KEYS)))
+            graph = [observations[f"{name}_{k}"] for k in GRAPH_KEYS]
+            if self.node_frame == "egocentric":
+                graph[1] = egocentric_node_features(graph[1].float(), observations["pose"])
+            parts.append(enc(*graph))
         return torch.cat(parts, dim=1)

@@ -30,6 +30,7 @@ from typing import Any
 
 from sb3_essgg import ENV_ID
 from sb3_essgg.zoo.explorer import explorer_hyperparams
+from sb3_essgg.zoo.graph_explorer import graph_explorer_hyperparams
 from sb3_essgg.zoo.sb3_algos import sb3_hyperparams
 from sb3_essgg.zoo.thesis import thesis_hyperparams
 
@@ -70,6 +71,13 @@ def _explorer(**kwargs: Any) -> Callable[[str], Block]:
     return block
 
 
+def _graph_explorer(**kwargs: Any) -> Callable[[str], Block]:
+    def block(vision: str) -> Block:  # graph-only by design: no image stream
+        return graph_explorer_hyperparams(**kwargs)
+
+    return block
+
+
 def _spec(name: str, algo: str, summary: str, block: Callable[[str], Block],
           deterministic: bool = False) -> tuple[str, AgentSpec]:
     return name, AgentSpec(name, algo, summary, block, deterministic)
@@ -104,6 +112,14 @@ AGENTS: dict[str, AgentSpec] = dict([
           "graph agent: RecurrentPPO + ESSGGExtractor (HGT over LSSG / GSSG, no map) + LSTM "
           "2 × 512, the explorers' recall reward ρ 0.003, 100k steps (not benchmarked yet)",
           _sb3("ppo_lstm", recall_rho=0.003)),
+    # -- graph explorers: HGT extractor + LSTM, RecurrentPPO, recall reward (zoo/graph_explorer.py)
+    _spec("graph_explorer_ego", "ppo_lstm",
+          "graph explorer, thesis setting: RecurrentPPO, HGT 64 over egocentric node features, "
+          "LSTM 128, recall reward ρ 0.003, 200k steps",
+          _graph_explorer(node_frame="egocentric"), deterministic=True),
+    _spec("graph_explorer_world", "ppo_lstm",
+          "as graph_explorer_ego with the thesis's world-frame node features",
+          _graph_explorer(node_frame="world"), deterministic=True),
     # -- the explorers; the selected agent of each benchmark first
     _spec("explorer_thesis", "ppo",
           "selected, thesis setting (every_step, 40-step cap): ρ 0.003, 400k steps",
