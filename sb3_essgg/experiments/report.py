@@ -19,6 +19,8 @@ Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or bas
   table of each seed's checkpoint chosen on the train kitchens alone with its test recall;
 * ``symmetry.csv`` — with a symmetric split (``test-d4``) and its base split evaluated: each
   agent's recall on the symmetric layouts minus the originals (:mod:`.symmetry`);
+* ``thesis.csv`` — with thesis agents among the runs: their train and test numbers beside
+  thesis Tables 3–7 and whether each is reproduced (:mod:`.thesis_tables`);
 * ``trajectories/<agent>_<rule>_<split>.png`` — the first evaluation episode of each agent,
   top-down (thesis Figures 21–22), copied from its lowest-seed run.
 
@@ -69,6 +71,7 @@ from sb3_essgg.experiments.plots import (  # noqa: E402
 from sb3_essgg.experiments.runs import train_log  # noqa: E402
 from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
 from sb3_essgg.experiments.symmetry import symmetry_lines, symmetry_table  # noqa: E402
+from sb3_essgg.experiments.thesis_tables import thesis_lines, thesis_table  # noqa: E402
 from sb3_essgg.io import atomic_open, atomic_write_text  # noqa: E402
 
 #: Table columns (thesis Tables 3–7): metric → header.
@@ -203,7 +206,8 @@ def _chosen_lines(learning: pd.DataFrame, max_steps: float | None) -> list[str]:
 def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
              learning: pd.DataFrame | None = None, trajectories: list[str] = (),
              select_max_steps: float | None = None, problems: list[str] = (),
-             symmetry: pd.DataFrame | None = None) -> str:
+             symmetry: pd.DataFrame | None = None, thesis: pd.DataFrame | None = None
+             ) -> str:
     lines = ["# Ablation report", ""]
     if problems:  # first, so that nobody reads the tables without knowing what is missing
         lines += ["## Left out of this report", ""] + [f"- {p}" for p in problems] + [""]
@@ -227,6 +231,7 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
                          f"{r['ci_high']:+.3f}] | {r['verdict']} |")
         lines.append("")
     lines += symmetry_lines(pd.DataFrame() if symmetry is None else symmetry)
+    lines += thesis_lines(pd.DataFrame() if thesis is None else thesis)
     learning = pd.DataFrame() if learning is None else learning
     lines += _curve_lines(learning) + _chosen_lines(learning, select_max_steps)
     lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
@@ -349,9 +354,10 @@ def write_report(out: Path, select_max_steps: float | None = None,
     if len(verd):
         with atomic_open(report / "verdicts.csv", "w", newline="") as fh:
             verd.to_csv(fh, index=False)
-    sym = symmetry_table(per_seed, recalls)
-    if len(sym):
-        write_table(sym, report / "symmetry.csv")
+    sym, thesis = symmetry_table(per_seed, recalls), thesis_table(per_seed)
+    for table, name in ((sym, "symmetry.csv"), (thesis, "thesis.csv")):
+        if len(table):
+            write_table(table, report / name)
     runs = inv.runs
     learning = collect_curves(out, runs)
     figures = plot_recall_after_k(curves, report) + plot_training(out, report, runs) \
@@ -361,7 +367,7 @@ def write_report(out: Path, select_max_steps: float | None = None,
         write_table(learning, report / "learning_curves.csv")
     atomic_write_text(report / "report.md", markdown(
         tab, verd, figures, learning, copy_trajectories(out, report, runs), select_max_steps,
-        inv.problems, sym))
+        inv.problems, sym, thesis))
     write_manifest(out, report, sorted(int(s) for s in per_seed["seed"].unique()),
                    [str(out)] if argv is None else argv)
     print("Node Recall minus each baseline's (bootstrap 95 % CI over seeds × episodes):")

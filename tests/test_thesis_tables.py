@@ -1,0 +1,52 @@
+"""The thesis comparison (Tables 3–7): which rows it reads, the differences and the verdict."""
+
+from __future__ import annotations
+
+import pandas as pd
+import pytest
+
+from sb3_essgg.experiments.thesis_tables import THESIS, thesis_lines, thesis_table
+
+
+def _row(who: str, split: str, seed: int, recall: float, steps: float,
+         kind: str = "agent") -> dict:
+    return {"who": who, "agent": who, "kind": kind, "split": split,
+            "visibility_update": "every_step", "seed": seed, "node_recall": recall,
+            "steps": steps, "steps_for_score_1": steps / recall}
+
+
+def test_verdict_needs_recall_and_steps_within_tolerance():
+    rows = [
+        # A2C-LSTM: train 0.81 ± at 25.5 steps (within 0.03 and 2 of 0.830 / 26.6) on 2 seeds
+        _row("a2c_lstm", "train (training episodes)", 0, 0.80, 25.0),
+        _row("a2c_lstm", "train (training episodes)", 1, 0.82, 26.0),
+        # test: recall within tolerance, steps 3.1 below the thesis's 27.62: not reproduced
+        _row("a2c_lstm", "test", 0, 0.86, 24.52), _row("a2c_lstm", "test", 1, 0.86, 24.52),
+        # evaluation episodes on the train kitchens are not the thesis's train table
+        _row("a2c_lstm", "train", 0, 0.10, 5.0),
+        # REINFORCE-LSTM test: 0.04 below the thesis's 0.694
+        _row("reinforce_lstm", "test", 0, 0.6536, 21.32),
+        # not thesis agents: a baseline and another registry agent
+        _row("random_eq@a2c_lstm", "test", 0, 0.80, 24.5, kind="random_eq"),
+        _row("explorer_thesis", "test", 0, 0.97, 21.0),
+    ]
+    table = thesis_table(pd.DataFrame(rows))
+    got = {(r.agent, r.split): r for r in table.itertuples()}
+    assert set(got) == {("a2c_lstm", "train"), ("a2c_lstm", "test"), ("reinforce_lstm", "test")}
+    train = got[("a2c_lstm", "train")]
+    assert train.seeds == 2 and train.node_recall == pytest.approx(0.81)
+    assert train.recall_diff == pytest.approx(0.81 - THESIS["a2c_lstm"]["train_node_recall"][0])
+    assert train.steps_diff == pytest.approx(25.5 - 26.60) and train.reproduced
+    assert train.thesis_steps_for_score_1 == pytest.approx(31.94)
+    assert got[("a2c_lstm", "test")].steps_diff == pytest.approx(24.52 - 27.62)
+    assert not got[("a2c_lstm", "test")].reproduced
+    assert got[("reinforce_lstm", "test")].recall_diff == pytest.approx(-0.04)
+    assert not got[("reinforce_lstm", "test")].reproduced
+    text = "\n".join(thesis_lines(table))
+    assert "| a2c_lstm | every_step | train | 2 | 0.810 ± 0.014 | 0.830 ± 0.019 | -0.020 |" in text
+    assert text.count("| yes |") == 1 and text.count("| no |") == 2
+
+
+def test_no_thesis_agent_gives_no_section():
+    table = thesis_table(pd.DataFrame([_row("explorer_thesis", "test", 0, 0.97, 21.0)]))
+    assert table.empty and thesis_lines(table) == []
