@@ -15,15 +15,17 @@ import pytest
 
 from sb3_essgg.experiments import ablation
 from sb3_essgg.experiments.runs import latest_checkpoint
-from sb3_essgg.zoo.registry import AGENTS, agent_hyperparams
+from sb3_essgg.experiments.thesis_tables import THESIS
+from sb3_essgg.zoo.registry import agent_hyperparams
 
 ROOT = Path(__file__).resolve().parents[1]
-THESIS_AGENTS = [n for n, s in AGENTS.items() if s.algo in ("recurrent_a2c", "reinforce")]
+THESIS_AGENTS = list(THESIS)  # the thesis's four, by registry name
 
 
 def test_presets_load_and_plan_every_agent_seed_and_rule():
     for name in ("thesis", "fast", "smoke", "explorer_thesis", "explorer_rho002",
-                 "explorer_strict", "explorer_strict_rho005", "explorer_full", "quickstart"):
+                 "explorer_strict", "explorer_strict_rho005", "explorer_full", "quickstart",
+                 "thesis_10envs", "graph_explorer", "graph_ablation"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
         rules = preset["visibility_update"]

@@ -154,7 +154,8 @@ def test_repo_hyperparams_build_and_learn(conf):
     assert env_kwargs["observe_rgb"] is False
     pk = dict(hp.pop("policy_kwargs"))
     if pk.get("features_extractor_class", ESSGGExtractor) is ESSGGExtractor:
-        pk["features_extractor_kwargs"] = {"vision": "none", "graph_hidden": 16}
+        pk["features_extractor_kwargs"] = {**pk.get("features_extractor_kwargs", {}),
+                                           "vision": "none", "graph_hidden": 16}
     pk["net_arch"] = {k: [16] for k in pk.get("net_arch", {"pi": 0, "vf": 0})}
     if "lstm_hidden_size" in pk:
         pk["lstm_hidden_size"] = 16

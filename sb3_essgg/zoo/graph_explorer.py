@@ -9,25 +9,38 @@ sized small enough to train at a few hundred env steps per second on one CPU thr
 64, one HGT layer, LSTM 1 × 128, actor and critic 128; the thesis sizes train at ≈ 15).
 
 What the entries vary is named by the arguments: the node frame (world coordinates as in the
-thesis, or egocentric ones, :mod:`~sb3_essgg.features.node_frame`), ρ and the training length.
+thesis, or egocentric ones, :mod:`~sb3_essgg.features.node_frame`), memory (``lstm=False``:
+SB3 PPO without a sequence core), ρ and the training length.
+
+:func:`graph_a2c_hyperparams` gives the rungs between the thesis agent and a graph explorer:
+the thesis's A2C with its sequence policy (LSTM or causal Transformer), at the graph
+explorers' sizes, with the thesis reward or the recall reward.
 """
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS, SB3_CALLBACKS, env_kwargs
 from sb3_essgg.zoo.explorer import REWARD_WRAPPER
+from sb3_essgg.zoo.thesis import thesis_hyperparams
+
+#: The graph explorers' sizes: HGT width and layers, the memory core's width.
+SMALL = {"graph_hidden": 64, "graph_layers": 1, "width": 128}
 
 
 def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.003,
                                beta: float = 0.1, n_timesteps: int = 200_000,
-                               graph_hidden: int = 64, graph_layers: int = 1,
-                               lstm_hidden: int = 128, width: int = 128, n_envs: int = 8,
+                               graph_hidden: int = SMALL["graph_hidden"],
+                               graph_layers: int = SMALL["graph_layers"],
+                               lstm_hidden: int = SMALL["width"], width: int = SMALL["width"],
+                               n_envs: int = 8,
                                n_steps: int = 64, max_steps: int = 40,
-                               visibility_update: str = "every_step") -> dict[str, Any]:
-    """The zoo block for ``ESSGG-v0`` (``--algo ppo_lstm``).
+                               visibility_update: str = "every_step", lstm: bool = True
+                               ) -> dict[str, Any]:
+    """The zoo block for ``ESSGG-v0`` (``--algo ppo_lstm``; ``--algo ppo`` without memory).
 
     Args:
         node_frame: ``"world"`` or ``"egocentric"`` node features for the HGT encoders.
@@ -39,9 +52,12 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         n_envs / n_steps: ``n_envs × n_steps`` env steps per PPO update; minibatches of two
             envs' rollouts (``batch_size = 2 · n_steps``).
         max_steps / visibility_update: the env setting (step cap, visibility rule).
+        lstm: False for SB3 PPO's feed-forward ``MultiInputPolicy`` (the memory ablation):
+            the policy then sees only the current graphs (the GSSG is its memory).
     """
+    memory = {"lstm_hidden_size": lstm_hidden, "n_lstm_layers": 1} if lstm else {}
     return {
-        "policy": "MultiInputLstmPolicy",
+        "policy": "MultiInputLstmPolicy" if lstm else "MultiInputPolicy",
         "n_timesteps": n_timesteps,
         "n_envs": n_envs,
         "n_steps": n_steps,
@@ -59,7 +75,7 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
             "features_extractor_kwargs": {"vision": "none", "graph_hidden": graph_hidden,
                                           "graph_layers": graph_layers,
                                           "node_frame": node_frame},
-            "lstm_hidden_size": lstm_hidden, "n_lstm_layers": 1,
+            **memory,
             "net_arch": {"pi": [width], "vf": [width]},
         },
         "env_kwargs": env_kwargs(max_steps=max_steps, visibility_update=visibility_update),
@@ -67,3 +83,28 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         "callback": SB3_CALLBACKS,  # the acting memo opens per rollout
         "monitor_kwargs": MONITOR_KWARGS,
     }
+
+
+def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None,
+                          n_timesteps: int = 200_000, n_envs: int = 8) -> dict[str, Any]:
+    """The thesis A2C agent (:func:`~sb3_essgg.zoo.thesis.thesis_hyperparams`: RecurrentA2C,
+    sequence policy, Table 2 / Table 8 values, graph-only) at the graph explorers' sizes
+    (:data:`SMALL`: HGT 64 × 1 layer, one core layer of 128, trunk and heads 128) and ``n_envs``
+    envs (``--algo recurrent_a2c``).
+
+    Args:
+        sequence_model: ``"lstm"`` or ``"transformer"`` (4 heads, feed-forward 128).
+        rho: None keeps the thesis reward (eq. 17–19, Table 2 ρ); a number trains on the
+            recall reward with that ρ instead.
+        n_timesteps / n_envs: training length and envs (the thesis: 266k, 1).
+    """
+    block = copy.deepcopy(thesis_hyperparams("recurrent_a2c", sequence_model, vision="none"))
+    width = SMALL["width"]
+    block["policy_kwargs"].update(hidden_dim=width, n_layers=1, ff_dim=width,
+                                  trunk_arch=[width], net_arch={"pi": [width], "vf": [width]})
+    block["policy_kwargs"]["features_extractor_kwargs"].update(
+        graph_hidden=SMALL["graph_hidden"], graph_layers=SMALL["graph_layers"])
+    block.update(n_timesteps=n_timesteps, n_envs=n_envs)
+    if rho is not None:
+        block["env_wrapper"] = {REWARD_WRAPPER: {"rho": rho, "beta": 0.1}}
+    return block

@@ -30,7 +30,7 @@ from typing import Any
 
 from sb3_essgg import ENV_ID
 from sb3_essgg.zoo.explorer import explorer_hyperparams
-from sb3_essgg.zoo.graph_explorer import graph_explorer_hyperparams
+from sb3_essgg.zoo.graph_explorer import graph_a2c_hyperparams, graph_explorer_hyperparams
 from sb3_essgg.zoo.sb3_algos import sb3_hyperparams
 from sb3_essgg.zoo.thesis import thesis_hyperparams
 
@@ -71,9 +71,9 @@ def _explorer(**kwargs: Any) -> Callable[[str], Block]:
     return block
 
 
-def _graph_explorer(**kwargs: Any) -> Callable[[str], Block]:
+def _graph(build: Callable[..., Block], **kwargs: Any) -> Callable[[str], Block]:
     def block(vision: str) -> Block:  # graph-only by design: no image stream
-        return graph_explorer_hyperparams(**kwargs)
+        return build(**kwargs)
 
     return block
 
@@ -116,10 +116,24 @@ AGENTS: dict[str, AgentSpec] = dict([
     _spec("graph_explorer_ego", "ppo_lstm",
           "graph explorer, thesis setting: RecurrentPPO, HGT 64 over egocentric node features, "
           "LSTM 128, recall reward ρ 0.003, 200k steps",
-          _graph_explorer(node_frame="egocentric"), deterministic=True),
+          _graph(graph_explorer_hyperparams, node_frame="egocentric"), deterministic=True),
     _spec("graph_explorer_world", "ppo_lstm",
           "as graph_explorer_ego with the thesis's world-frame node features",
-          _graph_explorer(node_frame="world"), deterministic=True),
+          _graph(graph_explorer_hyperparams, node_frame="world"), deterministic=True),
+    # -- the rungs from the thesis agent to a graph explorer (preset graph_ablation)
+    _spec("graph_a2c_lstm_small", "recurrent_a2c",
+          "thesis A2C-LSTM (thesis reward ρ 0.014) at the graph explorers' sizes (HGT 64, LSTM "
+          "128), 8 envs, 200k steps", _graph(graph_a2c_hyperparams, sequence_model="lstm")),
+    _spec("graph_a2c_lstm_recall", "recurrent_a2c",
+          "as graph_a2c_lstm_small on the recall reward ρ 0.003",
+          _graph(graph_a2c_hyperparams, sequence_model="lstm", rho=0.003)),
+    _spec("graph_a2c_transformer_recall", "recurrent_a2c",
+          "as graph_a2c_lstm_recall with the causal Transformer (1 layer, d 128, 4 heads)",
+          _graph(graph_a2c_hyperparams, sequence_model="transformer", rho=0.003)),
+    _spec("graph_ppo_ego_nomem", "ppo",
+          "as graph_explorer_ego without memory (SB3 PPO, feed-forward policy)",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", lstm=False),
+          deterministic=True),
     # -- the explorers; the selected agent of each benchmark first
     _spec("explorer_thesis", "ppo",
           "selected, thesis setting (every_step, 40-step cap): ρ 0.003, 400k steps",

@@ -1,0 +1,26 @@
+# From the thesis agent toward the graph explorer, one factor at a time (results/graph-explorer):
+#   graph_a2c_lstm_small         thesis A2C-LSTM, thesis reward, world-frame nodes, small sizes
+#   graph_a2c_lstm_recall        + the recall reward                         (reward)
+#   graph_a2c_transformer_recall   the same with the causal Transformer     (LSTM vs Transformer)
+#   graph_explorer_world         + RecurrentPPO instead of A2C               (algorithm)
+#   graph_explorer_ego           + egocentric node features                  (node features)
+#   graph_ppo_ego_nomem            the same without the LSTM                 (memory)
+# Every rung: HGT 64 x 1 layer, core 128, 8 envs, 200k env steps, 3 seeds, the thesis setting
+# (every_step, 40-step cap, Stop chosen); stochastic actions in evaluation for all rungs (the
+# thesis's protocol; the A2C rungs' policies stay near uniform, where the most likely action
+# would repeat one move), 100 episodes per split beside the equal-length walk and frontier.
+description: graph agent ablation, 6 rungs x 3 seeds x 200k, stochastic evaluation
+agents: [graph_a2c_lstm_small, graph_a2c_lstm_recall, graph_a2c_transformer_recall,
+         graph_explorer_world, graph_explorer_ego, graph_ppo_ego_nomem]
+seeds: [0, 1, 2]
+timesteps: 200000
+visibility_update: [every_step]
+vision: none
+save_freq: 50000
+overrides: {}
+eval:
+  episodes: 100
+  max_steps: 40
+  splits: [train, test]
+  deterministic: false
+  train_window: 200
