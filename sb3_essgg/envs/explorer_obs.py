@@ -29,6 +29,10 @@ Observation ``Dict``:
 * ``scalars`` — float32 (K,), K = 6 + 16 (:data:`SCALARS`): t / max_steps, GSSG nodes / 100,
   fraction of GSSG nodes seen, GSSG nodes under-seen / 20, last move succeeded, current pose
   visited before, then the last action one-hot (16 = 15 actions + START).
+
+With ``keep_graphs=True`` the env's own observation stays beside them (the padded graphs,
+``last_action``, ``pose``): the input of a policy that reads both (the graph + map explorer,
+:class:`~sb3_essgg.features.graph_map.GraphMapExtractor`).
 """
 
 from __future__ import annotations
@@ -114,6 +118,7 @@ class ExplorerObservation(gym.ObservationWrapper):
         grid_size: the motion grid's spacing in metres (the env's 0.25 m step), in
             [``KITCHEN_SPAN_M / WORLD_RADIUS``, :data:`MAX_GRID_SIZE`]: finer cells would not
             fit the largest kitchen in the memory.
+        keep_graphs: keep the env's observation keys beside ``map`` and ``scalars``.
 
     Bad arguments raise a ValueError naming the argument and its allowed range.
 
@@ -121,8 +126,9 @@ class ExplorerObservation(gym.ObservationWrapper):
     """
 
     def __init__(self, env: gym.Env, radius: int = 16, view_depth: int = 6,
-                 grid_size: float = 0.25) -> None:
+                 grid_size: float = 0.25, keep_graphs: bool = False) -> None:
         super().__init__(env)
+        self.keep_graphs = bool(keep_graphs)
         finest = KITCHEN_SPAN_M / WORLD_RADIUS
         if (isinstance(grid_size, bool) or not isinstance(grid_size, numbers.Real)
                 or not finest <= grid_size <= MAX_GRID_SIZE):
@@ -142,7 +148,9 @@ class ExplorerObservation(gym.ObservationWrapper):
                                  f"the env has {sorted(env.observation_space.spaces)}")
         self.max_steps = int(env.unwrapped.max_steps)
         s = 2 * self.radius + 1
+        own = dict(env.observation_space.spaces) if self.keep_graphs else {}
         self.observation_space = spaces.Dict({
+            **own,
             "map": spaces.Box(0.0, 1.0, (len(MAP_CHANNELS), s, s), np.float32),
             "scalars": spaces.Box(0.0, 1.0, (len(SCALARS) + N_LAST_ACTIONS,), np.float32),
         })
@@ -260,7 +268,8 @@ class ExplorerObservation(gym.ObservationWrapper):
             float(self._move_ok), float(self._revisit),
         )
         scalars[len(SCALARS) + int(obs["last_action"])] = 1.0
-        return {"map": out, "scalars": scalars}
+        own = obs if self.keep_graphs else {}
+        return {**own, "map": out, "scalars": scalars}
 
 
 def make_explorer_env(radius: int = 16, view_depth: int = 6, grid_size: float = 0.25,

@@ -10,7 +10,9 @@ sized small enough to train at a few hundred env steps per second on one CPU thr
 
 What the entries vary is named by the arguments: the node frame (world coordinates as in the
 thesis, or egocentric ones, :mod:`~sb3_essgg.features.node_frame`), memory (``lstm=False``:
-SB3 PPO without a sequence core), ρ and the training length.
+SB3 PPO without a sequence core), the map explorer's memory map as a second input
+(``with_map``: :class:`~sb3_essgg.features.graph_map.GraphMapExtractor`), ρ and the training
+length.
 
 :func:`graph_a2c_hyperparams` gives the rungs between the thesis agent and a graph explorer:
 the thesis's A2C with its sequence policy (LSTM or causal Transformer), at the graph
@@ -23,8 +25,9 @@ import copy
 from typing import Any
 
 from sb3_essgg.features import ESSGGExtractor
+from sb3_essgg.features.graph_map import GraphMapExtractor
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS, SB3_CALLBACKS, env_kwargs
-from sb3_essgg.zoo.explorer import REWARD_WRAPPER
+from sb3_essgg.zoo.explorer import OBS_WRAPPER, REWARD_WRAPPER
 from sb3_essgg.zoo.thesis import thesis_hyperparams
 
 #: The graph explorers' sizes: HGT width and layers, the memory core's width.
@@ -38,8 +41,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
                                lstm_hidden: int = SMALL["width"], width: int = SMALL["width"],
                                n_envs: int = 8,
                                n_steps: int = 64, max_steps: int = 40,
-                               visibility_update: str = "every_step", lstm: bool = True
-                               ) -> dict[str, Any]:
+                               visibility_update: str = "every_step", lstm: bool = True,
+                               with_map: bool = False) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` (``--algo ppo_lstm``; ``--algo ppo`` without memory).
 
     Args:
@@ -54,8 +57,20 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         max_steps / visibility_update: the env setting (step cap, visibility rule).
         lstm: False for SB3 PPO's feed-forward ``MultiInputPolicy`` (the memory ablation):
             the policy then sees only the current graphs (the GSSG is its memory).
+        with_map: also give the policy the map explorer's egocentric memory map and scalars
+            (``ExplorerObservation(keep_graphs=True)``, radius 16, view depth 6) through the
+            ``MapEncoder`` beside the HGT encoders.
     """
     memory = {"lstm_hidden_size": lstm_hidden, "n_lstm_layers": 1} if lstm else {}
+    graph_kwargs = {"vision": "none", "graph_hidden": graph_hidden,
+                    "graph_layers": graph_layers, "node_frame": node_frame}
+    extractor: dict[str, Any] = {"features_extractor_class": ESSGGExtractor,
+                                 "features_extractor_kwargs": graph_kwargs}
+    wrappers: list[Any] = [{REWARD_WRAPPER: {"rho": rho, "beta": beta}}]
+    if with_map:
+        extractor = {"features_extractor_class": GraphMapExtractor,
+                     "features_extractor_kwargs": {"graph_kwargs": graph_kwargs}}
+        wrappers.insert(0, {OBS_WRAPPER: {"radius": 16, "view_depth": 6, "keep_graphs": True}})
     return {
         "policy": "MultiInputLstmPolicy" if lstm else "MultiInputPolicy",
         "n_timesteps": n_timesteps,
@@ -71,15 +86,12 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         "vf_coef": 0.5,
         "max_grad_norm": 0.5,
         "policy_kwargs": {
-            "features_extractor_class": ESSGGExtractor,
-            "features_extractor_kwargs": {"vision": "none", "graph_hidden": graph_hidden,
-                                          "graph_layers": graph_layers,
-                                          "node_frame": node_frame},
+            **extractor,
             **memory,
             "net_arch": {"pi": [width], "vf": [width]},
         },
         "env_kwargs": env_kwargs(max_steps=max_steps, visibility_update=visibility_update),
-        "env_wrapper": {REWARD_WRAPPER: {"rho": rho, "beta": beta}},
+        "env_wrapper": wrappers[0] if len(wrappers) == 1 else wrappers,
         "callback": SB3_CALLBACKS,  # the acting memo opens per rollout
         "monitor_kwargs": MONITOR_KWARGS,
     }

@@ -120,6 +120,11 @@ AGENTS: dict[str, AgentSpec] = dict([
     _spec("graph_explorer_world", "ppo_lstm",
           "as graph_explorer_ego with the thesis's world-frame node features",
           _graph(graph_explorer_hyperparams, node_frame="world"), deterministic=True),
+    _spec("graph_map_explorer", "ppo_lstm",
+          "as graph_explorer_ego with the map explorer's memory map as a second input (map CNN "
+          "beside the HGT encoders)",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", with_map=True),
+          deterministic=True),
     # -- the rungs from the thesis agent to a graph explorer (preset graph_ablation)
     _spec("graph_a2c_lstm_small", "recurrent_a2c",
           "thesis A2C-LSTM (thesis reward ρ 0.014) at the graph explorers' sizes (HGT 64, LSTM "
