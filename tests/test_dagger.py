@@ -2,22 +2,17 @@
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+from zoo_run import train_py
 
 from sb3_essgg.checkpoints import make_eval_env
 from sb3_essgg.expert.expert import ExpertAgent
 from sb3_essgg.imitation.dagger import DAggerPPO, dummy_envs
 from sb3_essgg.zoo.registry import agent_hyperparams
 
-ROOT = Path(__file__).resolve().parents[1]
 BLOCK = agent_hyperparams("explorer_dagger", "none", {})
 
 
@@ -83,20 +78,14 @@ def test_needs_a_dummy_vec_env():
 
 
 def test_trains_through_the_zoo(tmp_path):
-    conf = tmp_path / "tiny_dagger.py"
-    conf.write_text(
+    proc = train_py(
+        tmp_path, "dagger_ppo",
         "from sb3_essgg.zoo.registry import registry_hyperparams\n"
         "hyperparams = registry_hyperparams('explorer_dagger')\n"
         "hyperparams['ESSGG-v0'].update(n_envs=2, n_steps=16, batch_size=16, n_epochs=1,\n"
         "    dagger_states=64, dagger_iterations=2, bc_epochs=1)\n"
-        "hyperparams['ESSGG-v0']['env_kwargs'].update(scenes=['FloorPlan4'], max_steps=12)\n")
-    env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
-    cmd = [sys.executable, str(ROOT / "train.py"), "--algo", "dagger_ppo", "--env", "ESSGG-v0",
-           "--conf-file", str(conf), "-n", "128", "-f", str(tmp_path / "logs"), "--seed", "0",
-           "--eval-freq", "-1", "--verbose", "1"]
-    proc = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, timeout=300,
-                          env=env)
-    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-4000:]
+        "hyperparams['ESSGG-v0']['env_kwargs'].update(scenes=['FloorPlan4'], max_steps=12)\n",
+        128, "--verbose", "1")
     assert "DAgger round 1" in proc.stdout
     model = DAggerPPO.load(tmp_path / "logs" / "dagger_ppo" / "ESSGG-v0_1" / "ESSGG-v0.zip")
     assert model.dagger_steps == 64 and model.num_timesteps >= 128
