@@ -17,6 +17,9 @@ from sb3_essgg.zoo.blocks import METRICS_CALLBACK, MONITOR_KWARGS, env_kwargs
 OBS_WRAPPER = "sb3_essgg.envs.explorer_obs.ExplorerObservation"
 REWARD_WRAPPER = "sb3_essgg.envs.explorer_reward.RecallReward"
 REWARDS = ("recall", "thesis")
+#: PPO's values shared by the map and the graph explorers.
+EXPLORER_PPO = {"n_epochs": 4, "learning_rate": 3e-4, "gamma": 0.99, "gae_lambda": 0.95,
+                "clip_range": 0.2, "ent_coef": 0.01, "vf_coef": 0.5, "max_grad_norm": 0.5}
 
 
 def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "recall",
@@ -58,14 +61,7 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
         "n_envs": n_envs,
         "n_steps": n_steps,
         "batch_size": 256,
-        "n_epochs": 4,
-        "learning_rate": 3e-4,
-        "gamma": 0.99,
-        "gae_lambda": 0.95,
-        "clip_range": 0.2,
-        "ent_coef": 0.01,
-        "vf_coef": 0.5,
-        "max_grad_norm": 0.5,
+        **EXPLORER_PPO,
         "policy_kwargs": {"features_extractor_class": MapEncoder,
                           "net_arch": {"pi": [128], "vf": [128]}},
         "env_kwargs": env_kwargs(step_penalty=step_penalty, max_steps=max_steps,

@@ -27,7 +27,7 @@ from typing import Any
 from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.features.graph_map import GraphMapExtractor
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS, SB3_CALLBACKS, env_kwargs
-from sb3_essgg.zoo.explorer import OBS_WRAPPER, REWARD_WRAPPER
+from sb3_essgg.zoo.explorer import EXPLORER_PPO, OBS_WRAPPER, REWARD_WRAPPER
 from sb3_essgg.zoo.thesis import thesis_hyperparams
 
 #: The graph explorers' sizes: HGT width and layers, the memory core's width.
@@ -77,14 +77,7 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         "n_envs": n_envs,
         "n_steps": n_steps,
         "batch_size": 2 * n_steps,
-        "n_epochs": 4,
-        "learning_rate": 3e-4,
-        "gamma": 0.99,
-        "gae_lambda": 0.95,
-        "clip_range": 0.2,
-        "ent_coef": 0.01,
-        "vf_coef": 0.5,
-        "max_grad_norm": 0.5,
+        **EXPLORER_PPO,
         "policy_kwargs": {
             **extractor,
             **memory,
