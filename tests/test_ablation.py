@@ -83,7 +83,7 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
     report = out / "report"
     for name in ("report.md", "results.csv", "recall_after_k_test_every_step.png",
                  "training_every_step.png", "verdicts.csv", "learning_curve_every_step.png",
-                 "learning_curves.csv", "symmetry.csv", "thesis.csv"):
+                 "learning_curves.csv", "symmetry.csv", "thesis.csv", "pairs.csv"):
         assert (report / name).is_file(), name
     curves = pd.read_csv(report / "learning_curves.csv")  # every checkpoint of every agent
     assert set(curves["agent"]) == set(THESIS_AGENTS)
@@ -107,6 +107,8 @@ def test_smoke_preset_end_to_end_then_rerun_skips(tmp_path):
     thesis = pd.read_csv(report / "thesis.csv")  # each thesis agent beside Tables 3–7
     assert sorted(thesis["agent"]) == sorted(2 * list(thesis_agents))
     assert set(thesis["split"]) == {"train", "test"} and "## Against the thesis" in text
+    pairs = pd.read_csv(report / "pairs.csv")  # 4 agents: 6 pairs on each evaluated split
+    assert len(pairs) == 6 * 3 and "## Agents against each other" in text
     # each run is a zoo experiment the evaluate CLI reads
     run = out / "runs" / "a2c_lstm-every_step-s0"
     assert (run / "logs" / "recurrent_a2c" / "ESSGG-v0_1" / "ESSGG-v0.zip").is_file()

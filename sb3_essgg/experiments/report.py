@@ -19,6 +19,8 @@ Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or bas
   table of each seed's checkpoint chosen on the train kitchens alone with its test recall;
 * ``symmetry.csv`` — with a symmetric split (``test-d4``) and its base split evaluated: each
   agent's recall on the symmetric layouts minus the originals (:mod:`.symmetry`);
+* ``pairs.csv`` — with several agents: each one's recall minus every agent listed before it,
+  on the same episodes (:mod:`.pairs`; an ablation's rungs against each other);
 * ``thesis.csv`` — with thesis agents among the runs: their train and test numbers beside
   thesis Tables 3–7 and whether each is reproduced (:mod:`.thesis_tables`);
 * ``trajectories/<agent>_<rule>_<split>.png`` — the first evaluation episode of each agent,
@@ -61,6 +63,7 @@ from sb3_essgg.experiments.curve import (  # noqa: E402
 from sb3_essgg.experiments.episodes import curve, write_table  # noqa: E402
 from sb3_essgg.experiments.inventory import Inventory, inventory  # noqa: E402
 from sb3_essgg.experiments.manifest import write_manifest
+from sb3_essgg.experiments.pairs import pair_lines, pair_table  # noqa: E402
 from sb3_essgg.experiments.plots import (  # noqa: E402
     finish_step_axes,
     mean_band,
@@ -206,8 +209,8 @@ def _chosen_lines(learning: pd.DataFrame, max_steps: float | None) -> list[str]:
 def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
              learning: pd.DataFrame | None = None, trajectories: list[str] = (),
              select_max_steps: float | None = None, problems: list[str] = (),
-             symmetry: pd.DataFrame | None = None, thesis: pd.DataFrame | None = None
-             ) -> str:
+             symmetry: pd.DataFrame | None = None, thesis: pd.DataFrame | None = None,
+             pairs: pd.DataFrame | None = None) -> str:
     lines = ["# Ablation report", ""]
     if problems:  # first, so that nobody reads the tables without knowing what is missing
         lines += ["## Left out of this report", ""] + [f"- {p}" for p in problems] + [""]
@@ -232,6 +235,7 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
         lines.append("")
     lines += symmetry_lines(pd.DataFrame() if symmetry is None else symmetry)
     lines += thesis_lines(pd.DataFrame() if thesis is None else thesis)
+    lines += pair_lines(pd.DataFrame() if pairs is None else pairs)
     learning = pd.DataFrame() if learning is None else learning
     lines += _curve_lines(learning) + _chosen_lines(learning, select_max_steps)
     lines += ["## Figures", ""] + [f"![{f}]({f})" for f in figures]
@@ -355,7 +359,8 @@ def write_report(out: Path, select_max_steps: float | None = None,
         with atomic_open(report / "verdicts.csv", "w", newline="") as fh:
             verd.to_csv(fh, index=False)
     sym, thesis = symmetry_table(per_seed, recalls), thesis_table(per_seed)
-    for table, name in ((sym, "symmetry.csv"), (thesis, "thesis.csv")):
+    pairs = pair_table(per_seed, recalls)
+    for table, name in ((sym, "symmetry.csv"), (thesis, "thesis.csv"), (pairs, "pairs.csv")):
         if len(table):
             write_table(table, report / name)
     runs = inv.runs
@@ -367,7 +372,7 @@ def write_report(out: Path, select_max_steps: float | None = None,
         write_table(learning, report / "learning_curves.csv")
     atomic_write_text(report / "report.md", markdown(
         tab, verd, figures, learning, copy_trajectories(out, report, runs), select_max_steps,
-        inv.problems, sym, thesis))
+        inv.problems, sym, thesis, pairs))
     write_manifest(out, report, sorted(int(s) for s in per_seed["seed"].unique()),
                    [str(out)] if argv is None else argv)
     print("Node Recall minus each baseline's (bootstrap 95 % CI over seeds × episodes):")
