@@ -1,10 +1,12 @@
-# Graph explorers (HGT extractor + LSTM, RecurrentPPO, recall reward; zoo/graph_explorer.py) in
-# the thesis setting (every_step, 40-step cap, Stop chosen): egocentric against world-frame node
-# features, 3 seeds x 200k env steps, deterministic actions (fixed beforehand, as the selected
-# map explorer), 100 evaluation episodes per split beside the equal-length random walk and
-# frontier; the layout-symmetry split as the map explorer's benchmark.
-description: graph explorers, egocentric vs world node features, 3 seeds x 200k
-agents: [graph_explorer_ego, graph_explorer_world]
+# Graph explorers (HGT extractor + LSTM, RecurrentPPO, recall reward; zoo/graph_explorer.py)
+# beside the map explorer at the same budget, in the thesis setting (every_step, 40-step cap,
+# Stop chosen): explorer_thesis (map only), graph_explorer_ego (graphs only, egocentric node
+# features) and graph_map_explorer (both). 3 seeds x 200k env steps each, deterministic actions
+# (fixed beforehand, as the map explorer's benchmark), 100 evaluation episodes per split beside
+# the equal-length random walk and frontier; the report's "Agents against each other" compares
+# the three on the same episodes.
+description: map, graph and graph + map explorers, 3 seeds x 200k
+agents: [explorer_thesis, graph_explorer_ego, graph_map_explorer]
 seeds: [0, 1, 2]
 timesteps: 200000
 visibility_update: [every_step]
