@@ -5,8 +5,9 @@ A graph explorer reads the scene graphs only through the
 keeps its memory in an LSTM: sb3-contrib ``RecurrentPPO`` (the zoo's ``ppo_lstm``) with the
 map explorers' recall reward (:class:`~sb3_essgg.envs.explorer_reward.RecallReward`) and their
 PPO values (:mod:`sb3_essgg.zoo.explorer`: lr 3e-4, entropy 0.01, value weight 0.5, 4 epochs),
-sized small enough to train at a few hundred env steps per second on one CPU thread (HGT width
-64, one HGT layer, LSTM 1 × 128, actor and critic 128; the thesis sizes train at ≈ 15).
+sized to train at 60–190 env steps per second on one CPU thread, by the machine's load (HGT
+width 64, one HGT layer, LSTM 1 × 128, actor and critic 128; the thesis sizes train at 13–16;
+docs/graph-explorer.md).
 
 What the entries vary is named by the arguments: the node frame (world coordinates as in the
 thesis, or egocentric ones, :mod:`~sb3_essgg.features.node_frame`), memory (``lstm=False``:
