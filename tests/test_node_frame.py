@@ -108,3 +108,16 @@ def test_extractor_reads_the_pose_only_in_the_egocentric_frame(tmp_path):
                                          "'egocentric'"):
         load_pretrained_encoder(ego, tmp_path / "encoder.pt",
                                 {"vision": "none", "graph_hidden": 32, "node_frame": "egocentric"})
+
+
+def test_equal_node_classes_by_frame():
+    """World-frame batches share nodes between steps; egocentric ones do not, so their
+    encoders skip the search for equal nodes unless asked."""
+    space = gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False).observation_space
+    kinds = {"world": {}, "egocentric": {"node_frame": "egocentric"},
+             "asked": {"node_frame": "egocentric", "dedupe": True}}
+    dedupe = {name: [ESSGGExtractor(space, vision="none", graph_hidden=16, **kw).lssg.dedupe,
+                     ESSGGExtractor(space, vision="none", graph_hidden=16, **kw).gssg.dedupe]
+              for name, kw in kinds.items()}
+    assert dedupe == {"world": [True, True], "egocentric": [False, False],
+                      "asked": [True, True]}

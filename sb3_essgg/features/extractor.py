@@ -105,6 +105,11 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         (x, y, z, V as observed; thesis) or ``"egocentric"`` (ahead, right, distance, bearing,
         height, V and the under-seen amount 1 − V/0.8 relative to the agent's ``pose``,
         :mod:`~sb3_essgg.features.node_frame`).
+    :param dedupe: the graph encoders' equal-node classes in batches with gradients (and large
+        no-grad batches; :class:`~sb3_essgg.features.graph_encoder.GraphEncoder`). ``None``:
+        on in the world frame, off in the egocentric one, whose node features change with
+        every move: its update minibatches hold no equal nodes to share, and finding none cost
+        10–25 % of a ``graph_explorer_ego`` minibatch (0.24–0.33 → 0.23 s, same outputs).
     """
 
     def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",
@@ -112,7 +117,7 @@ class ESSGGExtractor(BaseFeaturesExtractor):
                  action_dim: int = 32, graph_hidden: int = 256, graph_heads: int = 4,
                  graph_layers: int = 2, pretrained_encoder: str | None = None,
                  keep_loaded_weights: bool = True, acting_memo: bool = True,
-                 node_frame: str = "world") -> None:
+                 node_frame: str = "world", dedupe: bool | None = None) -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
         needs = "rgb_features" if vision == "cached" else "rgb"
@@ -140,12 +145,15 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         if vision != "none":
             self.vision_proj = nn.Linear(512, vision_dim)
         self.action_embedding = nn.Linear(n_actions, action_dim, bias=False)
+        if dedupe is None:
+            dedupe = node_frame == "world"
         # the node-state memo pays on the GSSG only (its steps share most nodes)
         self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
-                                 node_features=n_node_features, reuse_graphs=acting_memo)
+                                 node_features=n_node_features, dedupe=dedupe,
+                                 reuse_graphs=acting_memo)
         self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
-                                 node_features=n_node_features, reuse_graphs=acting_memo,
-                                 reuse_states=acting_memo)
+                                 node_features=n_node_features, dedupe=dedupe,
+                                 reuse_graphs=acting_memo, reuse_states=acting_memo)
         self.pretrained_encoder = pretrained_encoder
         if pretrained_encoder is not None:  # imitation warm start (thesis 6.4.2)
             load_pretrained_encoder(self, pretrained_encoder, dict(
