@@ -33,6 +33,8 @@ from sb3_essgg.zoo.thesis import thesis_hyperparams
 
 #: The graph explorers' sizes: HGT width and layers, the memory core's width.
 SMALL = {"graph_hidden": 64, "graph_layers": 1, "width": 128}
+#: RecurrentPPO's LSTM policy with a one-call training replay (same outputs).
+SEGMENTED = "sb3_essgg.policies.recurrent_ppo.SegmentedLstmPolicy"
 
 
 def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.003,
@@ -43,7 +45,9 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
                                n_envs: int = 8,
                                n_steps: int = 64, max_steps: int = 40,
                                visibility_update: str = "every_step", lstm: bool = True,
-                               with_map: bool = False) -> dict[str, Any]:
+                               with_map: bool = False, n_epochs: int = EXPLORER_PPO["n_epochs"],
+                               batch_envs: int = 2, lstm_policy: str = "MultiInputLstmPolicy"
+                               ) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` (``--algo ppo_lstm``; ``--algo ppo`` without memory).
 
     Args:
@@ -53,8 +57,12 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         graph_hidden / graph_layers: HGT width and layers of each graph encoder.
         lstm_hidden / width: the LSTM's width (one layer, actor and critic have their own)
             and the ``[width]`` actor and critic heads after it.
-        n_envs / n_steps: ``n_envs × n_steps`` env steps per PPO update; minibatches of two
-            envs' rollouts (``batch_size = 2 · n_steps``).
+        n_envs / n_steps: ``n_envs × n_steps`` env steps per PPO update.
+        n_epochs / batch_envs: PPO epochs per update, on minibatches of ``batch_envs`` envs'
+            rollouts (``batch_size = batch_envs · n_steps``).
+        lstm_policy: the RecurrentPPO policy: sb3-contrib's ``MultiInputLstmPolicy``, or
+            :data:`SEGMENTED` (the same policy with its training replay in one LSTM call per
+            minibatch, :mod:`sb3_essgg.policies.recurrent_ppo`).
         max_steps / visibility_update: the env setting (step cap, visibility rule).
         lstm: False for SB3 PPO's feed-forward ``MultiInputPolicy`` (the memory ablation):
             the policy then sees only the current graphs (the GSSG is its memory).
@@ -73,12 +81,13 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
                      "features_extractor_kwargs": {"graph_kwargs": graph_kwargs}}
         wrappers.insert(0, {OBS_WRAPPER: {"radius": 16, "view_depth": 6, "keep_graphs": True}})
     return {
-        "policy": "MultiInputLstmPolicy" if lstm else "MultiInputPolicy",
+        "policy": lstm_policy if lstm else "MultiInputPolicy",
         "n_timesteps": n_timesteps,
         "n_envs": n_envs,
         "n_steps": n_steps,
-        "batch_size": 2 * n_steps,
+        "batch_size": batch_envs * n_steps,
         **EXPLORER_PPO,
+        "n_epochs": n_epochs,
         "policy_kwargs": {
             **extractor,
             **memory,

@@ -30,7 +30,11 @@ from typing import Any
 
 from sb3_essgg import ENV_ID
 from sb3_essgg.zoo.explorer import explorer_hyperparams
-from sb3_essgg.zoo.graph_explorer import graph_a2c_hyperparams, graph_explorer_hyperparams
+from sb3_essgg.zoo.graph_explorer import (
+    SEGMENTED,
+    graph_a2c_hyperparams,
+    graph_explorer_hyperparams,
+)
 from sb3_essgg.zoo.sb3_algos import sb3_hyperparams
 from sb3_essgg.zoo.thesis import thesis_hyperparams
 
@@ -117,6 +121,11 @@ AGENTS: dict[str, AgentSpec] = dict([
           "graph explorer, thesis setting: RecurrentPPO, HGT 64 over egocentric node features, "
           "LSTM 128, recall reward ρ 0.003, 200k steps",
           _graph(graph_explorer_hyperparams, node_frame="egocentric"), deterministic=True),
+    _spec("graph_explorer_fast", "ppo_lstm",
+          "as graph_explorer_ego with 2 PPO epochs on minibatches of 4 envs' rollouts and the "
+          "one-call LSTM replay: about half the update work",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", n_epochs=2, batch_envs=4,
+                 lstm_policy=SEGMENTED), deterministic=True),
     _spec("graph_explorer_world", "ppo_lstm",
           "as graph_explorer_ego with the thesis's world-frame node features",
           _graph(graph_explorer_hyperparams, node_frame="world"), deterministic=True),
