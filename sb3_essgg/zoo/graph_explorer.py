@@ -12,8 +12,9 @@ docs/graph-explorer.md).
 What the entries vary is named by the arguments: the node frame (world coordinates as in the
 thesis, or egocentric ones, :mod:`~sb3_essgg.features.node_frame`), memory (``lstm=False``:
 SB3 PPO without a sequence core), the map explorer's memory map as a second input
-(``with_map``: :class:`~sb3_essgg.features.graph_map.GraphMapExtractor`), ρ and the training
-length.
+(``with_map``: :class:`~sb3_essgg.features.graph_map.GraphMapExtractor`), ρ, the training
+length and the update's work (``n_epochs``, ``batch_envs``; ``lstm_policy`` :data:`SEGMENTED`
+replays each minibatch's LSTM in one call, same outputs).
 
 :func:`graph_a2c_hyperparams` gives the rungs between the thesis agent and a graph explorer:
 the thesis's A2C with its sequence policy (LSTM or causal Transformer), at the graph
