@@ -136,7 +136,7 @@ def test_repo_hyperparams_build_and_learn(conf):
     from sb3_essgg.zoo import register_zoo
 
     register_zoo()
-    from rl_zoo3.utils import get_wrapper_class
+    from rl_zoo3.utils import get_class_by_name, get_wrapper_class
 
     from sb3_essgg.features import ESSGGExtractor
     from sb3_essgg.zoo import CACHED_VISION
@@ -171,7 +171,10 @@ def test_repo_hyperparams_build_and_learn(conf):
     if dagger:
         hp.update(dagger_states=dagger, dagger_iterations=1, bc_epochs=1)
     env = gym.make("ESSGG-v0", **env_kwargs)
-    model = algo(hp.pop("policy"), wrap(env) if wrap else env, policy_kwargs=pk,
+    policy = hp.pop("policy")
+    if "." in policy:  # a class by import path, resolved as the zoo's ExperimentManager does
+        policy = get_class_by_name(policy)
+    model = algo(policy, wrap(env) if wrap else env, policy_kwargs=pk,
                  device="cpu", seed=0, **hp)
     before = [p.detach().clone() for p in model.policy.parameters()]
     model.learn(16 + dagger)
