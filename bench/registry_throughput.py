@@ -75,7 +75,9 @@ def main(argv: list[str] | None = None) -> dict:
     text = json.dumps(result, indent=2)
     print(text)
     if args.out:
-        args.out.write_text(text + "\n")
+        from sb3_essgg.io import atomic_write_text
+
+        atomic_write_text(args.out, text + "\n")
     return result
 
 

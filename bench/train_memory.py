@@ -114,9 +114,9 @@ def main() -> None:
     text = json.dumps(results, indent=2)
     print(text)
     if args.out:
-        tmp = args.out.with_suffix(args.out.suffix + ".tmp")
-        tmp.write_text(text + "\n")
-        tmp.replace(args.out)
+        from sb3_essgg.io import atomic_write_text
+
+        atomic_write_text(args.out, text + "\n")
 
 
 if __name__ == "__main__":

@@ -116,8 +116,8 @@ def test_equal_node_classes_by_frame():
     space = gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False).observation_space
     kinds = {"world": {}, "egocentric": {"node_frame": "egocentric"},
              "asked": {"node_frame": "egocentric", "dedupe": True}}
-    dedupe = {name: [ESSGGExtractor(space, vision="none", graph_hidden=16, **kw).lssg.dedupe,
-                     ESSGGExtractor(space, vision="none", graph_hidden=16, **kw).gssg.dedupe]
-              for name, kw in kinds.items()}
+    extractors = {name: ESSGGExtractor(space, vision="none", graph_hidden=16, **kw)
+                  for name, kw in kinds.items()}
+    dedupe = {name: [ext.lssg.dedupe, ext.gssg.dedupe] for name, ext in extractors.items()}
     assert dedupe == {"world": [True, True], "egocentric": [False, False],
                       "asked": [True, True]}
