@@ -15,6 +15,8 @@ when given.
 Prints Node Recall, Mean Steps and Steps-for-Score-1 (mean ± std) per scene and overall, and
 with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting
 (into ``<out>-2``, ``-3``, … when ``--out`` already holds files, unless ``--overwrite``).
+``--misses`` also prints which objects were left unseen, by how many poses see them well
+(:mod:`sb3_essgg.experiments.misses`), and writes ``misses_<agent>_<rule>.csv``.
 """
 
 from __future__ import annotations
@@ -30,6 +32,7 @@ from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_mean_length
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.experiments.episodes import run_episodes, summarise
+from sb3_essgg.experiments.misses import MissRecorder, format_summary
 from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir, fresh_dir
 from sb3_essgg.metrics import mean_and_ci, recall_curves
 
@@ -38,14 +41,18 @@ def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mo
               plot_dir: Path | None) -> dict[str, Any]:
     """Run the episodes of one (agent, mode) setting, print its table, return its results."""
     plotted: list[Path] = []
+    misses = MissRecorder() if args.misses else None
 
-    def plot(e: gym.Env, record: dict) -> None:
+    def on_episode(e: gym.Env, record: dict) -> None:
         if plot_dir is not None and len(plotted) < args.plots:
             plotted.append(plot_dir / f"episode{len(plotted)}_{record['scene']}.png")
             e.unwrapped.top_down(plotted[-1])
+        if misses is not None:
+            misses(e, record)
 
     records = run_episodes(env, agent, args.episodes, seed=args.seed,
-                           deterministic=args.deterministic, on_episode=plot, progress=True)
+                           deterministic=args.deterministic, on_episode=on_episode,
+                           progress=True)
     summary = summarise(records)
     print(f"\n{label}, visibility_update={mode}, {args.episodes} episodes")
     print(f"{'scene':<12} {'NodeRecall':>16} {'MeanSteps':>16} {'StepsForScore1':>15}")
@@ -55,8 +62,16 @@ def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mo
               f"{m['steps_for_score_1']:>15.2f}")
     curves = recall_curves([r["recalls"] for r in records], args.max_steps)
     mean, half = mean_and_ci(curves)
-    return {"agent": label, "summary": summary, "recall_curve": mean.tolist(),
-            "recall_curve_ci95": half.tolist(), "_curves": curves}
+    result = {"agent": label, "summary": summary, "recall_curve": mean.tolist(),
+              "recall_curve_ci95": half.tolist(), "_curves": curves}
+    if misses is not None:
+        table = misses.miss_table()
+        print(f"\n{label}: objects left unseen, by poses_seen (poses whose single view has "
+              f"v ≥ 0.8)\n{format_summary(table)}")
+        if args.out is not None:
+            with atomic_open(args.out / f"misses_{label}_{mode}.csv", "w", newline="") as fh:
+                table.to_csv(fh, index=False)
+    return result
 
 
 def _compare_random(args: argparse.Namespace, mode: str, overrides: dict[str, Any],
@@ -127,6 +142,9 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--overwrite", action="store_true",
                         help="write into --out even if it already holds files")
     parser.add_argument("--plots", type=int, default=3, help="top-down PNGs per setting")
+    parser.add_argument("--misses", action="store_true",
+                        help="also report the objects left unseen at each episode's end, by "
+                             "how many poses see them well (misses_<agent>_<rule>.csv)")
     return parser
 
 
