@@ -170,6 +170,10 @@ AGENTS: dict[str, AgentSpec] = dict([
           "as explorer_full, the first 40k of its 200k steps DAgger with the oracle (4 rounds), "
           "then PPO with a decaying cloning term",
           _explorer(rho=0.001, n_timesteps=200_000, max_steps=200, dagger=DAGGER)),
+    _spec("explorer_full_r24", "ppo",
+          "as explorer_full with a ±6 m map (radius 24 cells instead of 16), so that the "
+          "largest kitchens fit", _explorer(rho=0.001, n_timesteps=200_000, max_steps=200,
+                                            radius=24)),
     _spec("explorer_rho002", "ppo", "thesis setting, ρ 0.002, 400k steps (not selected)",
           _explorer(rho=0.002, n_timesteps=400_000), deterministic=True),
     _spec("explorer_rho005", "ppo", "thesis setting, ρ 0.005, 600k steps (runs B, D)",
