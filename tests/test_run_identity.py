@@ -105,6 +105,47 @@ def test_rerun_with_other_timesteps_is_refused_then_replaced(tmp_path, preset, n
     assert json.loads((out / "runs" / RUN / "result.json").read_text())["steps"] == 400
 
 
+def test_extend_trains_a_run_on_as_one_more_segment(tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    _main(out, preset)
+    run_dir = out / "runs" / RUN
+    assert _status(_main(out, preset, "--timesteps", "400", "--extend"))[RUN] == "done"
+    segments = json.loads((run_dir / "progress.json").read_text())["segments"]
+    assert [s["offset"] for s in segments] == [0, 200]  # the first 200 steps kept
+    record = json.loads((run_dir / "settings.json").read_text())
+    assert record["settings"]["timesteps"] == 400
+    assert [e["timesteps"] for e in record["extended_from"]] == [200]
+    assert json.loads((run_dir / "result.json").read_text())["steps"] == 400
+    assert not (out / "replaced").exists()
+    # fewer steps is not an extension: refused like any other difference
+    with pytest.raises(SystemExit, match=r"(?s)timesteps: 400 → 300\); --extend: needs more "
+                                         r"timesteps than the 400 trained.*--replace"):
+        _main(out, preset, "--timesteps", "300", "--extend")
+
+
+def test_extension_is_refused_for_other_settings_and_length_schedules(tmp_path, preset,
+                                                                      monkeypatch):
+    from sb3_essgg.experiments.extend import extension_problem
+    from sb3_essgg.experiments.specs import RunSpec
+
+    spec = next(r for r in ablation.plan(ablation.load_preset(str(preset)))[0])
+    base = {"timesteps": 200, "seed": 0, "hyperparams": {"learning_rate": 1e-4}}
+    (tmp_path / "settings.json").write_text(json.dumps({"settings": base, "hash": "h"}))
+
+    def new(**changes):
+        monkeypatch.setattr(RunSpec, "train_settings", lambda self: {**base, **changes})
+        return extension_problem(spec, tmp_path)
+
+    assert new(timesteps=400) is None
+    assert "other than timesteps differ (seed)" in new(timesteps=400, seed=1)
+    assert "more timesteps than the 200" in new(timesteps=200)
+    lin = {"learning_rate": "lin_3e-4"}
+    (tmp_path / "settings.json").write_text(json.dumps(
+        {"settings": {**base, "hyperparams": lin}, "hash": "h"}))
+    assert "learning_rate follow a schedule" in new(timesteps=400, hyperparams=lin)
+    assert "no settings.json" in extension_problem(spec, tmp_path / "nothing")
+
+
 def test_run_folder_without_recorded_settings_is_refused(tmp_path, preset):
     out = tmp_path / "out"
     legacy = out / "runs" / RUN

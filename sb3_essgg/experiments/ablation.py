@@ -21,11 +21,12 @@ of its settings (:mod:`.specs`): rerunning the same command skips what is finish
 same settings, resumes interrupted runs from their last checkpoint and recomputes evaluation
 and baseline tables that are missing, unreadable or stale. A run folder trained with other
 settings (e.g. another ``--timesteps``) stops the invocation before any work, naming the folder
-and the differing settings; ``--replace`` moves such folders to ``OUT/replaced/`` and trains
-them again. A run that crashes is reported and the others go on (the exit status is 1 if any
-failed). Runs execute in ``--workers`` local
-processes (one torch thread each), as Ray tasks on an existing cluster (``--backend ray``), or
-only the ``--shard i/n`` part of the list; results land in the same folder whichever way.
+and the differing settings; ``--extend`` trains those that differ only by fewer timesteps on
+(:mod:`.extend`), ``--replace`` moves such folders to ``OUT/replaced/`` and trains them
+again. A run that crashes is reported and the others go on (the exit status is 1 if any
+failed). Runs execute in ``--workers`` local processes (one torch thread each), as Ray tasks on
+an existing cluster (``--backend ray``), or only the ``--shard i/n`` part of the list; results
+land in the same folder whichever way.
 At the end (unless ``--no-report``) :mod:`.report` writes ``OUT/report/``.
 """
 
@@ -187,6 +188,9 @@ def _parser() -> argparse.ArgumentParser:
                    "$RAY_ADDRESS, else start a local one")
     p.add_argument("--shard", help="run only part i/n of the run list (job arrays)")
     p.add_argument("--no-report", action="store_true", help="skip the report at the end")
+    p.add_argument("--extend", action="store_true",
+                   help="train run folders that differ only by fewer timesteps on to "
+                        "--timesteps (one more segment) instead of refusing them")
     p.add_argument("--replace", action="store_true",
                    help="move run folders trained with other settings to OUT/replaced/ and "
                         "train them again (default: refuse)")
@@ -205,14 +209,24 @@ def _settings(args: argparse.Namespace) -> dict[str, Any]:
     return validate_preset(merged, f"preset {args.preset!r} with {flags}")
 
 
-def refuse_conflicts(runs: list[RunSpec], out: Path, replace: bool) -> None:
+def refuse_conflicts(runs: list[RunSpec], out: Path, replace: bool,
+                     extend: bool = False) -> None:
     """Stop before any work if a run folder holds training with other settings; with
-    ``replace``, move such folders to ``OUT/replaced/<run_id>-<n>/`` instead (nothing is
+    ``extend``, first train on those that differ only by fewer timesteps (:mod:`.extend`);
+    with ``replace``, move the others to ``OUT/replaced/<run_id>-<n>/`` (nothing is
     deleted)."""
+    from sb3_essgg.experiments.extend import extend_run, extension_problem
     from sb3_essgg.experiments.runs import trained_conflict
 
     conflicts = [(r, msg) for r in runs
                  if (msg := trained_conflict(r, out / "runs" / r.run_id))]
+    if extend:
+        problems = {r.run_id: extension_problem(r, out / "runs" / r.run_id) for r, _ in conflicts}
+        for run in (r for r, _ in conflicts if problems[r.run_id] is None):
+            old = extend_run(run, out / "runs" / run.run_id)["extended_from"][-1]["timesteps"]
+            print(f"extending {out / 'runs' / run.run_id}: {old} → {run.timesteps} timesteps")
+        conflicts = [(r, f"{msg}; --extend: {problems[r.run_id].split(': ', 1)[1]}")
+                     for r, msg in conflicts if problems[r.run_id] is not None]
     if conflicts and not replace:
         lines = "\n".join(f"  {msg}" for _, msg in conflicts)
         raise SystemExit(f"error: {len(conflicts)} run folder(s) of --out {str(out)!r} hold "
@@ -245,7 +259,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     runs, baselines = plan(preset, args.imitation_warm_start)
     specs = shard([*baselines, *runs], args.shard)
     # Only this shard's folders: shard jobs of one job array never move each other's.
-    refuse_conflicts([s for s in specs if isinstance(s, RunSpec)], args.out, args.replace)
+    refuse_conflicts([s for s in specs if isinstance(s, RunSpec)], args.out, args.replace,
+                     args.extend)
     append_invocation(args.out, sys.argv[1:] if argv is None else argv, str(args.preset),
                       preset, [*baselines, *runs], args.shard)
     results = run_all(specs, args.out, args.workers, args.backend, args.address)

@@ -68,18 +68,18 @@ def as_plain(settings: Any) -> Any:
     return json.loads(canonical_json(settings))
 
 
-def _flat(settings: Any, prefix: str = "") -> dict[str, Any]:
+def flat_settings(settings: Any, prefix: str = "") -> dict[str, Any]:
     if isinstance(settings, dict) and settings:
         out: dict[str, Any] = {}
         for key, value in settings.items():
-            out.update(_flat(value, f"{prefix}.{key}" if prefix else str(key)))
+            out.update(flat_settings(value, f"{prefix}.{key}" if prefix else str(key)))
         return out
     return {prefix: settings}
 
 
 def differences(old: Any, new: Any, limit: int = 6) -> str:
     """The settings that differ, as ``key: old → new`` (dotted keys, at most ``limit``)."""
-    a, b = _flat(as_plain(old)), _flat(as_plain(new))
+    a, b = flat_settings(as_plain(old)), flat_settings(as_plain(new))
     keys = sorted(k for k in set(a) | set(b) if a.get(k, "∅") != b.get(k, "∅"))
     shown = [f"{k}: {json.dumps(a.get(k))} → {json.dumps(b.get(k))}" for k in keys[:limit]]
     more = f" and {len(keys) - limit} more" if len(keys) > limit else ""
