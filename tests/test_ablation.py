@@ -25,7 +25,8 @@ THESIS_AGENTS = list(THESIS)  # the thesis's four, by registry name
 def test_presets_load_and_plan_every_agent_seed_and_rule():
     for name in ("thesis", "fast", "smoke", "explorer_thesis", "explorer_rho002", "explorer_strict",
                  "explorer_strict_rho005", "explorer_full", "explorer_full_ablation", "quickstart",
-                 "thesis_10envs", "thesis_1env", "graph_explorer", "graph_ablation"):
+                 "thesis_10envs", "thesis_1env", "graph_explorer", "graph_explorer_400k",
+                 "graph_ablation"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
         rules = preset["visibility_update"]
