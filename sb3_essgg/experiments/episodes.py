@@ -38,21 +38,25 @@ def run_episodes(env: gym.Env, agent: Any, n_episodes: int, seed: int | None = N
                  | None = None, progress: bool = False) -> list[dict[str, Any]]:
     """Play ``n_episodes`` with an SB3-style ``agent.predict`` on a single (non-vector) env.
 
-    Returns one record per episode: ``episode_metrics`` entries plus ``scene`` and ``recalls``
-    (Node Recall after 0 … T steps). ``on_episode(env, record)`` runs before the next reset.
+    Returns one record per episode: ``episode_metrics`` entries plus ``scene``, ``recalls``
+    (Node Recall after 0 … T steps) and ``rewards`` (the env's reward of each of the T steps).
+    ``on_episode(env, record)`` runs before the next reset.
     """
     records = []
     for i in tqdm(range(n_episodes), desc="episodes", disable=not progress):
         obs, info = env.reset(seed=seed if i == 0 else None)
         recalls, state, start, done = [info["node_recall"]], None, np.ones(1, bool), False
+        rewards: list[float] = []
         while not done:
             action, state = agent.predict(obs, state=state, episode_start=start,
                                           deterministic=deterministic)
-            obs, _, terminated, truncated, info = env.step(action)
+            obs, reward, terminated, truncated, info = env.step(action)
             recalls.append(info["node_recall"])
+            rewards.append(float(reward))
             start[:] = False
             done = terminated or truncated
-        record = dict(info["episode_metrics"], scene=info["scene"], recalls=recalls)
+        record = dict(info["episode_metrics"], scene=info["scene"], recalls=recalls,
+                      rewards=rewards)
         if on_episode is not None:
             on_episode(env, record)
         records.append(record)
@@ -61,7 +65,7 @@ def run_episodes(env: gym.Env, agent: Any, n_episodes: int, seed: int | None = N
 
 def summarise(records: list[dict[str, Any]]) -> dict[str, dict[str, float]]:
     """Aggregated metrics per scene and over all episodes (key ``"overall"``)."""
-    keys = [k for k in records[0] if k not in ("scene", "recalls")]
+    keys = [k for k in records[0] if k not in ("scene", "recalls", "rewards")]
     groups: dict[str, list[dict]] = defaultdict(list)
     for r in records:
         groups[r["scene"]].append({k: r[k] for k in keys})
