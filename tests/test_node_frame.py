@@ -110,14 +110,17 @@ def test_extractor_reads_the_pose_only_in_the_egocentric_frame(tmp_path):
                                 {"vision": "none", "graph_hidden": 32, "node_frame": "egocentric"})
 
 
-def test_equal_node_classes_by_frame():
-    """World-frame batches share nodes between steps; egocentric ones do not, so their
-    encoders skip the search for equal nodes unless asked."""
+def test_equal_node_classes_and_acting_memo_by_frame():
+    """World-frame batches and rollouts share nodes between steps; egocentric ones do not, so
+    their encoders skip the search for equal nodes and the acting memo unless asked."""
     space = gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False).observation_space
     kinds = {"world": {}, "egocentric": {"node_frame": "egocentric"},
-             "asked": {"node_frame": "egocentric", "dedupe": True}}
+             "asked": {"node_frame": "egocentric", "dedupe": True, "acting_memo": True}}
     extractors = {name: ESSGGExtractor(space, vision="none", graph_hidden=16, **kw)
                   for name, kw in kinds.items()}
     dedupe = {name: [ext.lssg.dedupe, ext.gssg.dedupe] for name, ext in extractors.items()}
     assert dedupe == {"world": [True, True], "egocentric": [False, False],
                       "asked": [True, True]}
+    memo = {name: [ext.lssg.reuse_graphs, ext.gssg.reuse_graphs, ext.gssg.reuse_states]
+            for name, ext in extractors.items()}
+    assert memo == {"world": [True] * 3, "egocentric": [False] * 3, "asked": [True] * 3}

@@ -100,7 +100,11 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         :func:`~sb3_essgg.features.state_memo.acting_memo`; no gradients, < 32 envs) both graph
         encoders reuse the vectors of graphs met earlier in the scope, and the GSSG encoder
         also computes only the node states not met (the same features to float rounding).
-        Outside a scope, or False: every call computes everything.
+        Outside a scope, or False: every call computes everything. ``None``: on in the world
+        frame, off in the egocentric one, where every move or turn changes every node's
+        features, so the memo rarely serves and its lookups cost more than they save (acting
+        forward of ``graph_explorer_fast``, 8 envs: 1.26–1.44 s without, 1.52–1.75 s with it
+        for 64 steps).
     :param node_frame: the frame of the node positions the graph encoders read: ``"world"``
         (x, y, z, V as observed; thesis) or ``"egocentric"`` (ahead, right, distance, bearing,
         height, V and the under-seen amount 1 − V/0.8 relative to the agent's ``pose``,
@@ -116,7 +120,7 @@ class ESSGGExtractor(BaseFeaturesExtractor):
                  vision_weights: str | None = None, vision_dim: int = 512,
                  action_dim: int = 32, graph_hidden: int = 256, graph_heads: int = 4,
                  graph_layers: int = 2, pretrained_encoder: str | None = None,
-                 keep_loaded_weights: bool = True, acting_memo: bool = True,
+                 keep_loaded_weights: bool = True, acting_memo: bool | None = None,
                  node_frame: str = "world", dedupe: bool | None = None) -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
@@ -147,6 +151,8 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         self.action_embedding = nn.Linear(n_actions, action_dim, bias=False)
         if dedupe is None:
             dedupe = node_frame == "world"
+        if acting_memo is None:
+            acting_memo = node_frame == "world"
         # the node-state memo pays on the GSSG only (its steps share most nodes)
         self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
                                  node_features=n_node_features, dedupe=dedupe,
