@@ -123,6 +123,21 @@ def test_extend_trains_a_run_on_as_one_more_segment(tmp_path, preset, no_trainin
         _main(out, preset, "--timesteps", "300", "--extend")
 
 
+def test_extend_extends_nothing_when_another_folder_is_refused(tmp_path, preset, no_training):
+    out = tmp_path / "out"
+    two = ["--agents", "a2c_lstm", "reinforce_lstm"]
+    _main(out, preset, *two)
+    other = out / "runs" / "reinforce_lstm-every_step-s0" / "settings.json"
+    record = json.loads(other.read_text())
+    record["settings"]["seed"] = 5  # trained with another seed: not an extension
+    other.write_text(json.dumps(record))
+    with pytest.raises(SystemExit, match=r"(?s)reinforce_lstm.*--extend: settings other than "
+                                         r"timesteps differ \(seed\)"):
+        _main(out, preset, *two, "--timesteps", "400", "--extend")
+    kept = json.loads((out / "runs" / RUN / "settings.json").read_text())
+    assert kept["settings"]["timesteps"] == 200 and "extended_from" not in kept
+
+
 def test_extension_is_refused_for_other_settings_and_length_schedules(tmp_path, preset,
                                                                       monkeypatch):
     from sb3_essgg.experiments.extend import extension_problem

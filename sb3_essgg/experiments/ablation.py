@@ -220,11 +220,10 @@ def refuse_conflicts(runs: list[RunSpec], out: Path, replace: bool,
 
     conflicts = [(r, msg) for r in runs
                  if (msg := trained_conflict(r, out / "runs" / r.run_id))]
+    extensible: list[RunSpec] = []
     if extend:
         problems = {r.run_id: extension_problem(r, out / "runs" / r.run_id) for r, _ in conflicts}
-        for run in (r for r, _ in conflicts if problems[r.run_id] is None):
-            old = extend_run(run, out / "runs" / run.run_id)["extended_from"][-1]["timesteps"]
-            print(f"extending {out / 'runs' / run.run_id}: {old} → {run.timesteps} timesteps")
+        extensible = [r for r, _ in conflicts if problems[r.run_id] is None]
         conflicts = [(r, f"{msg}; --extend: {problems[r.run_id].split(': ', 1)[1]}")
                      for r, msg in conflicts if problems[r.run_id] is not None]
     if conflicts and not replace:
@@ -233,6 +232,9 @@ def refuse_conflicts(runs: list[RunSpec], out: Path, replace: bool,
                          f"training with other settings than this invocation:\n{lines}\n"
                          "use a fresh --out, or --replace to move them to "
                          f"{str(out / 'replaced')!r} and train them again")
+    for run in extensible:  # only once nothing is refused
+        old = extend_run(run, out / "runs" / run.run_id)["extended_from"][-1]["timesteps"]
+        print(f"extending {out / 'runs' / run.run_id}: {old} → {run.timesteps} timesteps")
     for run, _ in conflicts:
         n = 1
         while (out / "replaced" / f"{run.run_id}-{n}").exists():
