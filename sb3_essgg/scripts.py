@@ -88,6 +88,11 @@ def report() -> None:
     _main("sb3_essgg.experiments.report")
 
 
+def optimal_length() -> None:
+    """``essgg-optimal-length``: ``python -m sb3_essgg.experiments.optimal_length``."""
+    _main("sb3_essgg.experiments.optimal_length")
+
+
 def record_video() -> None:
     """``essgg-record-video``: ``python record_video.py`` (rl-zoo3 video recording)."""
     importlib.import_module("sb3_essgg.zoo.cli").record_video_main()
