@@ -224,7 +224,7 @@ def refuse_conflicts(runs: list[RunSpec], out: Path, replace: bool,
     if extend:
         problems = {r.run_id: extension_problem(r, out / "runs" / r.run_id) for r, _ in conflicts}
         extensible = [r for r, _ in conflicts if problems[r.run_id] is None]
-        conflicts = [(r, f"{msg}; --extend: {problems[r.run_id].split(': ', 1)[1]}")
+        conflicts = [(r, f"{msg}; --extend: {problems[r.run_id]}")
                      for r, msg in conflicts if problems[r.run_id] is not None]
     if conflicts and not replace:
         lines = "\n".join(f"  {msg}" for _, msg in conflicts)

@@ -17,48 +17,44 @@ from pathlib import Path
 from typing import Any
 
 from sb3_essgg.experiments.identity import as_plain, flat_settings, settings_hash
+from sb3_essgg.experiments.runs import read_run_settings
 from sb3_essgg.experiments.specs import RunSpec
-from sb3_essgg.io import atomic_write_json, read_json
+from sb3_essgg.io import atomic_write_json
 
 #: Zoo keys whose ``lin_…`` schedules depend on the training length.
 _SCHEDULED = ("learning_rate", "clip_range")
 
 
-def _recorded(run_dir: Path) -> dict[str, Any]:
-    return read_json(run_dir / "settings.json", "run settings record",
-                     f"delete the run folder {str(run_dir)!r} to retrain the run")
-
-
 def extension_problem(spec: RunSpec, run_dir: Path) -> str | None:
-    """Why the run in ``run_dir`` cannot be trained on to ``spec.timesteps`` (None: it can)."""
-    path = run_dir / "settings.json"
-    if not path.is_file():
-        return f"run folder {str(run_dir)!r} has no settings.json to extend"
-    old = _recorded(run_dir).get("settings") or {}
+    """Why the run in ``run_dir`` cannot be trained on to ``spec.timesteps``, as a reason
+    without the folder's name (None: it can)."""
+    if not (run_dir / "settings.json").is_file():
+        return "no settings.json to extend"
+    old = read_run_settings(run_dir).get("settings") or {}
     new = spec.train_settings()
     a, b = flat_settings(as_plain(old)), flat_settings(as_plain(new))
     other = sorted(k for k in set(a) | set(b) if k != "timesteps" and a.get(k) != b.get(k))
     if other:
-        return (f"run folder {str(run_dir)!r}: settings other than timesteps differ "
+        return (f"settings other than timesteps differ "
                 f"({', '.join(other[:4])}{' …' if len(other) > 4 else ''})")
     if not int(new["timesteps"]) > int(old.get("timesteps", 0)):
-        return (f"run folder {str(run_dir)!r}: needs more timesteps than the "
-                f"{old.get('timesteps')} trained, got {new['timesteps']}")
+        return (f"needs more timesteps than the {old.get('timesteps')} trained, "
+                f"got {new['timesteps']}")
     hyper = new.get("hyperparams", {})
     scheduled = [k for k in _SCHEDULED if str(hyper.get(k, "")).startswith("lin_")]
     if scheduled:
-        return (f"run folder {str(run_dir)!r}: {', '.join(scheduled)} follow a schedule over "
-                "the training length, so a longer run is not this run trained further")
+        return (f"{', '.join(scheduled)} follow a schedule over the training length, so a "
+                "longer run is not this run trained further")
     return None
 
 
 def extend_run(spec: RunSpec, run_dir: Path) -> dict[str, Any]:
-    """Record ``spec``'s longer training in ``run_dir/settings.json`` (after
-    :func:`extension_problem` said None); returns the new record."""
+    """Record ``spec``'s longer training in ``run_dir/settings.json``; ValueError naming the
+    folder if :func:`extension_problem` finds a reason not to. Returns the new record."""
     problem = extension_problem(spec, run_dir)
     if problem:
-        raise ValueError(problem)
-    old = _recorded(run_dir)
+        raise ValueError(f"run folder {str(run_dir)!r}: {problem}")
+    old = read_run_settings(run_dir)
     new = spec.train_settings()
     history = [*old.get("extended_from", []),
                {"timesteps": old["settings"]["timesteps"], "hash": old["hash"]}]

@@ -56,10 +56,12 @@ class MissRecorder:
     def __init__(self) -> None:
         self.episodes: list[tuple[str, np.ndarray]] = []  # (scene, unseen node indices)
         self._scenes: dict[str, Scene] = {}
+        self._threshold = 0.8  # the env's seen threshold, read at each episode's end
 
     def __call__(self, env: gym.Env, record: dict[str, Any]) -> None:
         base = env.unwrapped
         self._scenes[base.scene.name] = base.scene
+        self._threshold = base.state.config.seen_threshold
         self.episodes.append((base.scene.name, np.flatnonzero(~base.state.seen_mask())))
 
     def miss_table(self) -> pd.DataFrame:
@@ -70,7 +72,7 @@ class MissRecorder:
             raise ValueError("MissRecorder: no episode was recorded")
         tables = []
         for name, scene in self._scenes.items():
-            table = object_difficulty(scene)
+            table = object_difficulty(scene, self._threshold)
             unseen = [nodes for s, nodes in self.episodes if s == name]
             table["episodes"] = len(unseen)
             table["missed"] = np.bincount(np.concatenate(unseen).astype(np.int64),
@@ -102,8 +104,7 @@ def by_support(misses: pd.DataFrame, bands: tuple[int, ...] = SUPPORT_BANDS) -> 
 
 def format_summary(misses: pd.DataFrame, top: int = 5) -> str:
     """The band table and the ``top`` most missed object types, as printable text."""
-    per_episode = misses.groupby("scene")["missed"].sum().sum() / misses.groupby(
-        "scene")["episodes"].first().sum()
+    per_episode = misses["missed"].sum() / misses.groupby("scene")["episodes"].first().sum()
     lines = [f"objects unseen at the end of an episode: {per_episode:.2f} on average",
              by_support(misses).to_string(float_format=lambda x: f"{x:.3f}")]
     types = misses.groupby("type")[["missed", "episodes"]].sum()

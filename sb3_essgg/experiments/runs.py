@@ -111,13 +111,18 @@ def _read_progress(run_dir: Path) -> dict[str, Any]:
                      f"{str(run_dir)!r} to retrain the run from scratch")
 
 
+def read_run_settings(run_dir: Path) -> dict[str, Any]:
+    """The run's ``settings.json`` record (``settings``, ``hash``, ``extended_from`` if the run
+    was extended); a corrupt file is a :class:`~sb3_essgg.io.CorruptFileError`."""
+    return read_json(run_dir / "settings.json", "run settings record",
+                     f"delete the run folder {str(run_dir)!r} to retrain the run")
+
+
 def trained_conflict(spec: RunSpec, run_dir: Path) -> str | None:
     """Why ``run_dir`` cannot be continued or reused as ``spec`` (training there used other
     settings, or predates recorded settings), or None."""
-    path = run_dir / "settings.json"
-    if path.is_file():
-        old = read_json(path, "run settings record",
-                        f"delete the run folder {str(run_dir)!r} to retrain the run")
+    if (run_dir / "settings.json").is_file():
+        old = read_run_settings(run_dir)
         new = spec.train_settings()
         if old.get("hash") == settings_hash(new):
             return None
