@@ -1,22 +1,26 @@
 """Memory of a thesis agent's training under glibc allocator settings; prints JSON.
 
     python bench/train_memory.py [--agent a2c_transformer] [--steps 6000] [--n-envs 10]
-        [--settings none trim mmap1m mmap128k] [--threads 1] [--out FILE]
+        [--settings none trim mmap1m mmap128k jemalloc] [--rounds 1] [--threads 1] [--out FILE]
 
 Each setting trains a fresh model of ``--agent`` (the thesis config of ``bench/
 train_throughput.py``'s ``build``, vision none) for ``--steps`` env steps in its own process,
 one setting after another: ``none`` (glibc's defaults), ``trim`` (``malloc_trim(0)`` at the
 end of every rollout), ``mmap1m`` / ``mmap128k`` (``MALLOC_MMAP_THRESHOLD_`` fixed at 1 MiB /
-128 KiB, which also turns off glibc's rising threshold). Per setting: the RSS at the end and
-its peak (MB, ``/proc/self/status``) and the training seconds. Whether the memory is live
-tensors or the allocator's: ``--census`` also counts live tensors after 2k and after
-``--steps`` (equal counts: no tensor is kept).
+128 KiB, which also turns off glibc's rising threshold), ``jemalloc`` (jemalloc instead of
+glibc's malloc, through ``LD_PRELOAD`` of the system's ``libjemalloc.so.2``, e.g. Debian's
+``libjemalloc2``; reported as an error where it is not installed). Per setting: the RSS at the
+end and its peak (MB, ``/proc/self/status``) and the training seconds (``--rounds`` > 1: a
+list, one entry per round; jemalloc reads its options from ``MALLOC_CONF`` as usual). Whether
+the memory is live tensors or the allocator's: ``--census`` also counts live tensors after 2k
+and after ``--steps`` (equal counts: no tensor is kept).
 """
 
 from __future__ import annotations
 
 import argparse
 import ctypes
+import ctypes.util
 import gc
 import json
 import os
@@ -30,7 +34,15 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = {"none": {}, "trim": {}, "mmap1m": {"MALLOC_MMAP_THRESHOLD_": "1048576"},
-            "mmap128k": {"MALLOC_MMAP_THRESHOLD_": "131072"}}
+            "mmap128k": {"MALLOC_MMAP_THRESHOLD_": "131072"}, "jemalloc": {}}
+
+
+def _jemalloc_env() -> dict[str, str]:
+    """``LD_PRELOAD`` of the system's jemalloc, or an error naming the missing library."""
+    path = ctypes.util.find_library("jemalloc")
+    if path is None:
+        raise FileNotFoundError("libjemalloc.so.2 not found (Debian: apt install libjemalloc2)")
+    return {"LD_PRELOAD": path}
 
 
 def _status_mb(key: str) -> int:
@@ -79,6 +91,22 @@ def worker(args: argparse.Namespace) -> dict[str, Any]:
     return out
 
 
+def _run_setting(name: str, args: argparse.Namespace) -> dict[str, Any]:
+    """Train under setting ``name`` in a fresh process; its JSON, or ``{"error": [...]}``."""
+    cmd = [sys.executable, __file__, "--worker", name, "--agent", args.agent,
+           "--steps", str(args.steps), "--n-envs", str(args.n_envs),
+           "--threads", str(args.threads)] + (["--census"] if args.census else [])
+    try:
+        extra = _jemalloc_env() if name == "jemalloc" else SETTINGS[name]
+    except FileNotFoundError as exc:
+        return {"error": [str(exc)]}
+    env = {**os.environ, "OMP_NUM_THREADS": str(args.threads), **extra}
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
+    if proc.returncode != 0:
+        return {"error": proc.stderr.strip().splitlines()[-1:]}
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--agent", default="a2c_transformer",
@@ -88,6 +116,8 @@ def main() -> None:
     p.add_argument("--n-envs", type=int, default=10)
     p.add_argument("--settings", nargs="+", choices=list(SETTINGS), default=list(SETTINGS))
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--rounds", type=int, default=1,
+                   help="repeat the settings, interleaved (each entry becomes a list)")
     p.add_argument("--census", action="store_true", help="count live tensors (slower)")
     p.add_argument("--out", type=Path)
     p.add_argument("--worker", choices=list(SETTINGS), help=argparse.SUPPRESS)
@@ -101,16 +131,12 @@ def main() -> None:
                                "threads": args.threads, "cpus": os.cpu_count(),
                                "machine": platform.processor() or platform.machine(),
                                "load_1min": round(os.getloadavg()[0], 2), "settings": {}}
-    for name in args.settings:
-        cmd = [sys.executable, __file__, "--worker", name, "--agent", args.agent,
-               "--steps", str(args.steps), "--n-envs", str(args.n_envs),
-               "--threads", str(args.threads)] + (["--census"] if args.census else [])
-        env = {**os.environ, "OMP_NUM_THREADS": str(args.threads), **SETTINGS[name]}
-        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
-        if proc.returncode != 0:
-            results["settings"][name] = {"error": proc.stderr.strip().splitlines()[-1:]}
-        else:
-            results["settings"][name] = json.loads(proc.stdout.strip().splitlines()[-1])
+    rounds: dict[str, list[dict[str, Any]]] = {name: [] for name in args.settings}
+    for _ in range(args.rounds):  # interleaved, so that a change of load hits every setting
+        for name in args.settings:
+            rounds[name].append(_run_setting(name, args))
+    results["settings"] = {name: runs[0] if args.rounds == 1 else runs
+                           for name, runs in rounds.items()}
     text = json.dumps(results, indent=2)
     print(text)
     if args.out:
