@@ -248,6 +248,31 @@ def test_extractor_dimensions_and_modes():
         ESSGGExtractor(space, vision="frozen")
 
 
+def test_gssg_only_extractor_is_the_full_extractors_gssg_part():
+    env = gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False)
+    space = env.observation_space
+    obs_list = [env.reset(seed=0)[0]] + [env.step((1, 1))[0] for _ in range(3)]
+    batch = preprocess_obs({k: torch.as_tensor(np.stack([o[k] for o in obs_list]))
+                            for k in obs_list[0]}, space)
+    torch.manual_seed(0)
+    full = ESSGGExtractor(space, vision="none", graph_hidden=32, graph_layers=1)
+    gssg = ESSGGExtractor(space, vision="none", graph_hidden=32, graph_layers=1,
+                          graphs=("gssg",))
+    assert gssg.features_dim == 32 + 2 * 32 and not hasattr(gssg, "lssg")
+    assert sum(p.numel() for p in gssg.parameters()) < sum(p.numel() for p in full.parameters())
+    gssg.load_state_dict({k: v for k, v in full.state_dict().items()
+                          if not k.startswith("lssg.")})
+    with torch.no_grad():
+        want, got = full(batch), gssg(batch)
+        # the full output is [action, LSSG, GSSG]: the GSSG-only one drops the middle block
+        torch.testing.assert_close(got, torch.cat([want[:, :32], want[:, 32 + 64:]], dim=1))
+        blanked = {**batch, "lssg_node_mask": torch.zeros_like(batch["lssg_node_mask"])}
+        torch.testing.assert_close(gssg(blanked), got)  # the LSSG is not read at all
+    for bad in ((), ("gssg", "gssg"), ("map",)):
+        with pytest.raises(ValueError, match="graphs="):
+            ESSGGExtractor(space, vision="none", graphs=bad)
+
+
 def test_a2c_updates_saves_and_reloads_identically(tmp_path):
     kwargs = {"scenes": ["FloorPlan4"], "observe_rgb": False}
     env = gym.make("ESSGG-v0", **kwargs)

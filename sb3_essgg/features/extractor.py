@@ -11,7 +11,8 @@ Per step, from the ``ESSGG-v0`` Dict observation (as preprocessed by SB3: Boxes 
   ``observe_rgb=False``);
 * last action — a learned embedding of the 16 values (START included) → ``action_dim`` (32),
   applied to SB3's one-hot encoding (a bias-free linear layer on a one-hot *is* an embedding);
-* LSSG and GSSG — two :class:`GraphEncoder` with separate weights → 2·``graph_hidden`` each.
+* LSSG and GSSG — two :class:`GraphEncoder` with separate weights → 2·``graph_hidden`` each
+  (``graphs=("gssg",)``: the GSSG alone, one encoder, half the graph work).
 
 ``features_dim`` = 512 + 32 + 512 + 512 = 1568 with the thesis sizes (1056 without vision).
 """
@@ -33,6 +34,7 @@ from sb3_essgg.features.graph_encoder import GraphEncoder
 from sb3_essgg.features.node_frame import egocentric_node_features, node_feature_count
 
 VISION_MODES = ("finetune", "frozen", "cached", "none")
+GRAPHS = ("lssg", "gssg")  # the scene graphs an extractor can encode, in its output order
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 RESNET18_FILE = "resnet18-f37072fd.pth"  # torchvision's ImageNet weights, in the torch cache
@@ -114,6 +116,9 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         on in the world frame, off in the egocentric one, whose node features change with
         every move: its update minibatches hold no equal nodes to share, and finding none cost
         10–25 % of a ``graph_explorer_ego`` minibatch (0.24–0.33 → 0.23 s, same outputs).
+    :param graphs: the scene graphs encoded, each by its own encoder, in the order LSSG, GSSG:
+        both (thesis), or ``("gssg",)`` / ``("lssg",)`` for one alone — the other's
+        observation keys are then not read, and ``features_dim`` has 2·``graph_hidden`` less.
     """
 
     def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",
@@ -121,9 +126,14 @@ class ESSGGExtractor(BaseFeaturesExtractor):
                  action_dim: int = 32, graph_hidden: int = 256, graph_heads: int = 4,
                  graph_layers: int = 2, pretrained_encoder: str | None = None,
                  keep_loaded_weights: bool = True, acting_memo: bool | None = None,
-                 node_frame: str = "world", dedupe: bool | None = None) -> None:
+                 node_frame: str = "world", dedupe: bool | None = None,
+                 graphs: tuple[str, ...] | list[str] = GRAPHS) -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
+        graphs = tuple(graphs)
+        if not graphs or len(set(graphs)) != len(graphs) or not set(graphs) <= set(GRAPHS):
+            raise ValueError(f"graphs={graphs!r}: expected a non-empty subset of {GRAPHS} "
+                             "without repeats")
         needs = "rgb_features" if vision == "cached" else "rgb"
         if vision != "none" and needs not in observation_space.spaces:
             hint = ("wrap the env in sb3_essgg.features.vision_cache.CachedVisionWrapper"
@@ -132,9 +142,11 @@ class ESSGGExtractor(BaseFeaturesExtractor):
                              "use vision='none'")
         n_actions = observation_space["last_action"].n
         n_node_features = node_feature_count(node_frame)
-        dim = action_dim + 2 * 2 * graph_hidden + (vision_dim if vision != "none" else 0)
+        dim = (action_dim + len(graphs) * 2 * graph_hidden
+               + (vision_dim if vision != "none" else 0))
         super().__init__(observation_space, features_dim=dim)
         self.vision = vision
+        self.graphs = tuple(g for g in GRAPHS if g in graphs)  # fixed order: LSSG, then GSSG
         self.node_frame = node_frame
         self.keep_loaded_weights = bool(keep_loaded_weights)
         #: submodule name ("" = the whole extractor) → the file its weights were loaded from.
@@ -154,12 +166,14 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         if acting_memo is None:
             acting_memo = node_frame == "world"
         # the node-state memo pays on the GSSG only (its steps share most nodes)
-        self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
-                                 node_features=n_node_features, dedupe=dedupe,
-                                 reuse_graphs=acting_memo)
-        self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
-                                 node_features=n_node_features, dedupe=dedupe,
-                                 reuse_graphs=acting_memo, reuse_states=acting_memo)
+        if "lssg" in self.graphs:
+            self.lssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
+                                     node_features=n_node_features, dedupe=dedupe,
+                                     reuse_graphs=acting_memo)
+        if "gssg" in self.graphs:
+            self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
+                                     node_features=n_node_features, dedupe=dedupe,
+                                     reuse_graphs=acting_memo, reuse_states=acting_memo)
         self.pretrained_encoder = pretrained_encoder
         if pretrained_encoder is not None:  # imitation warm start (thesis 6.4.2)
             load_pretrained_encoder(self, pretrained_encoder, dict(
@@ -199,7 +213,8 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         # SB3 one-hot encodes Discrete; rollout buffers give (B, 1, 16), predict (B, 16).
         batch = observations["pose"].shape[0]
         parts.append(self.action_embedding(observations["last_action"].float().reshape(batch, -1)))
-        for name, enc in (("lssg", self.lssg), ("gssg", self.gssg)):
+        for name in self.graphs:
+            enc = getattr(self, name)
             graph = [observations[f"{name}_{k}"] for k in GRAPH_KEYS]
             if self.node_frame == "egocentric":
                 graph[1] = egocentric_node_features(graph[1].float(), observations["pose"])
