@@ -27,6 +27,7 @@ import copy
 from typing import Any
 
 from sb3_essgg.features import ESSGGExtractor
+from sb3_essgg.features.extractor import GRAPHS
 from sb3_essgg.features.graph_map import GraphMapExtractor
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS, SB3_CALLBACKS, env_kwargs
 from sb3_essgg.zoo.explorer import EXPLORER_PPO, OBS_WRAPPER, REWARD_WRAPPER
@@ -47,8 +48,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
                                n_steps: int = 64, max_steps: int = 40,
                                visibility_update: str = "every_step", lstm: bool = True,
                                with_map: bool = False, n_epochs: int = EXPLORER_PPO["n_epochs"],
-                               batch_envs: int = 2, lstm_policy: str = "MultiInputLstmPolicy"
-                               ) -> dict[str, Any]:
+                               batch_envs: int = 2, lstm_policy: str = "MultiInputLstmPolicy",
+                               graphs: tuple[str, ...] = GRAPHS) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` (``--algo ppo_lstm``; ``--algo ppo`` without memory).
 
     Args:
@@ -64,6 +65,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         lstm_policy: the RecurrentPPO policy: sb3-contrib's ``MultiInputLstmPolicy``, or
             :data:`SEGMENTED` (the same policy with its training replay in one LSTM call per
             minibatch, :mod:`sb3_essgg.policies.recurrent_ppo`).
+        graphs: the scene graphs the HGT encoders read (``ESSGGExtractor(graphs=...)``):
+            both, or ``("gssg",)`` for the GSSG alone (one encoder: half the graph work).
         max_steps / visibility_update: the env setting (step cap, visibility rule).
         lstm: False for SB3 PPO's feed-forward ``MultiInputPolicy`` (the memory ablation):
             the policy then sees only the current graphs (the GSSG is its memory).
@@ -74,6 +77,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
     memory = {"lstm_hidden_size": lstm_hidden, "n_lstm_layers": 1} if lstm else {}
     graph_kwargs = {"vision": "none", "graph_hidden": graph_hidden,
                     "graph_layers": graph_layers, "node_frame": node_frame}
+    if tuple(graphs) != GRAPHS:  # only when set: the existing entries' settings stay as they are
+        graph_kwargs["graphs"] = list(graphs)
     extractor: dict[str, Any] = {"features_extractor_class": ESSGGExtractor,
                                  "features_extractor_kwargs": graph_kwargs}
     wrappers: list[Any] = [{REWARD_WRAPPER: {"rho": rho, "beta": beta}}]

@@ -126,6 +126,12 @@ AGENTS: dict[str, AgentSpec] = dict([
           "one-call LSTM replay: about half the update work",
           _graph(graph_explorer_hyperparams, node_frame="egocentric", n_epochs=2, batch_envs=4,
                  lstm_policy=SEGMENTED), deterministic=True),
+    _spec("graph_explorer_gssg", "ppo_lstm",
+          "as graph_explorer_ego reading the GSSG alone (one HGT encoder), 2 PPO epochs on "
+          "one env's rollout per minibatch (the same 16 gradient steps per update) and the "
+          "one-call LSTM replay: about 0.4 of the map explorer's speed",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
+                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED), deterministic=True),
     _spec("graph_explorer_world", "ppo_lstm",
           "as graph_explorer_ego with the thesis's world-frame node features",
           _graph(graph_explorer_hyperparams, node_frame="world"), deterministic=True),
