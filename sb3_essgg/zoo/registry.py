@@ -129,7 +129,8 @@ AGENTS: dict[str, AgentSpec] = dict([
     _spec("graph_explorer_gssg", "ppo_lstm",
           "as graph_explorer_ego reading the GSSG alone (one HGT encoder), 2 PPO epochs on "
           "one env's rollout per minibatch (the same 16 gradient steps per update) and the "
-          "one-call LSTM replay: about 0.4 of the map explorer's speed",
+          "one-call LSTM replay: about 0.4 of the map explorer's speed (seed 0 did not learn "
+          "Stop within 200k)",
           _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
                  n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED), deterministic=True),
     _spec("graph_explorer_world", "ppo_lstm",
