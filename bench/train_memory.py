@@ -34,15 +34,8 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 SETTINGS = {"none": {}, "trim": {}, "mmap1m": {"MALLOC_MMAP_THRESHOLD_": "1048576"},
-            "mmap128k": {"MALLOC_MMAP_THRESHOLD_": "131072"}, "jemalloc": {}}
-
-
-def _jemalloc_env() -> dict[str, str]:
-    """``LD_PRELOAD`` of the system's jemalloc, or an error naming the missing library."""
-    path = ctypes.util.find_library("jemalloc")
-    if path is None:
-        raise FileNotFoundError("libjemalloc.so.2 not found (Debian: apt install libjemalloc2)")
-    return {"LD_PRELOAD": path}
+            "mmap128k": {"MALLOC_MMAP_THRESHOLD_": "131072"},
+            "jemalloc": {"LD_PRELOAD": "libjemalloc.so.2"}}
 
 
 def _status_mb(key: str) -> int:
@@ -96,11 +89,10 @@ def _run_setting(name: str, args: argparse.Namespace) -> dict[str, Any]:
     cmd = [sys.executable, __file__, "--worker", name, "--agent", args.agent,
            "--steps", str(args.steps), "--n-envs", str(args.n_envs),
            "--threads", str(args.threads)] + (["--census"] if args.census else [])
-    try:
-        extra = _jemalloc_env() if name == "jemalloc" else SETTINGS[name]
-    except FileNotFoundError as exc:
-        return {"error": [str(exc)]}
-    env = {**os.environ, "OMP_NUM_THREADS": str(args.threads), **extra}
+    # a preload the loader cannot find is ignored with a warning: glibc would be measured
+    if "LD_PRELOAD" in SETTINGS[name] and ctypes.util.find_library("jemalloc") is None:
+        return {"error": ["libjemalloc.so.2 not found (Debian: apt install libjemalloc2)"]}
+    env = {**os.environ, "OMP_NUM_THREADS": str(args.threads), **SETTINGS[name]}
     proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
     if proc.returncode != 0:
         return {"error": proc.stderr.strip().splitlines()[-1:]}
