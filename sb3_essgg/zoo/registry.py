@@ -133,6 +133,12 @@ AGENTS: dict[str, AgentSpec] = dict([
           "Stop within 200k)",
           _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
                  n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED), deterministic=True),
+    _spec("graph_explorer_gssg_e4", "ppo_lstm",
+          "as graph_explorer_ego reading the GSSG alone, with ego's own update (4 PPO epochs "
+          "on 2 envs' rollouts) and the one-call LSTM replay: the GSSG alone, separated from "
+          "the 2-epoch update",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
+                 lstm_policy=SEGMENTED), deterministic=True),
     _spec("graph_explorer_world", "ppo_lstm",
           "as graph_explorer_ego with the thesis's world-frame node features",
           _graph(graph_explorer_hyperparams, node_frame="world"), deterministic=True),
