@@ -12,6 +12,8 @@ import torch
 
 # Lets tests import the shared plain reference implementation (tests/reference.py).
 sys.path.insert(0, str(Path(__file__).parent))
+# The ablation runner with training stood in: fixtures no_training and preset.
+pytest_plugins = ["runner_standin"]
 
 ROOT = Path(__file__).resolve().parents[1]
 #: A PostgreSQL SQLAlchemy URL of a database the tests may create databases beside (.ci/run).

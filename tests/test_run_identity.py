@@ -10,13 +10,12 @@ the smoke preset's 10-step episodes.
 from __future__ import annotations
 
 import json
-import zipfile
 from pathlib import Path
 
 import pandas as pd
 import pytest
+from runner_standin import ONE, RUN, run_main
 
-from sb3_essgg.agents.random_walk import RandomWalkAgent
 from sb3_essgg.experiments import ablation, report, runs
 from sb3_essgg.experiments.episodes import read_table
 from sb3_essgg.experiments.identity import differences, settings_hash
@@ -25,52 +24,6 @@ from sb3_essgg.experiments.invocations import read_invocations
 from sb3_essgg.experiments.report import write_report
 from sb3_essgg.experiments.schema import PresetError
 from sb3_essgg.io import CorruptFileError
-
-RUN = "a2c_lstm-every_step-s0"
-ONE = ["--agents", "a2c_lstm", "--no-report"]
-
-
-def _fake_train_main(argv: list[str]) -> None:
-    """The zoo's training, minus the training: the next experiment folder with a final model
-    zip of ``-n`` steps and a Monitor CSV of 10-step episodes."""
-    opt = dict(zip(argv[::2], argv[1::2], strict=False))
-    logs, steps = Path(opt["-f"]) / opt["--algo"], int(opt["-n"])
-    k = 1 + max((int(p.name.rsplit("_", 1)[1]) for p in logs.glob("ESSGG-v0_*")), default=0)
-    exp = logs / f"ESSGG-v0_{k}"
-    exp.mkdir(parents=True)
-    with zipfile.ZipFile(exp / "ESSGG-v0.zip", "w") as zf:
-        zf.writestr("data", json.dumps({"num_timesteps": steps}))
-    rows = "".join(f"1.0,10,{i},0.5,0.4,10,2.0,0.9\n" for i in range(steps // 10))
-    (exp / "0.monitor.csv").write_text(
-        '#{"t_start": 0}\nr,l,t,node_recall,edge_recall,steps,path_length,move_success_rate\n'
-        + rows)
-
-
-@pytest.fixture
-def no_training(monkeypatch):
-    """Training and the trained policy replaced; everything the runner records stays real."""
-    import sb3_essgg.zoo.cli
-
-    monkeypatch.setattr(sb3_essgg.zoo.cli, "train_main", _fake_train_main)
-    monkeypatch.setattr(runs, "_load_model", lambda spec, ckpt: (RandomWalkAgent(
-        stop_prob=0.2, seed=spec.seed), {}))
-    monkeypatch.setattr(runs, "_play_model", lambda spec, model, config, split, episodes, **_:
-                        runs.play_baseline(lambda _: model, split, spec.eval,
-                                           spec.visibility_update, spec.seed, episodes))
-
-
-@pytest.fixture
-def preset(tmp_path) -> Path:
-    """The smoke preset with 2 evaluation episodes (the oracle's plays dominate the time)."""
-    smoke = ablation.load_preset("smoke")
-    smoke["eval"].update(episodes=2, curve_episodes=1)
-    path = tmp_path / "smoke2.yml"
-    path.write_text(json.dumps(smoke))  # JSON is YAML
-    return path
-
-
-def _main(out: Path, preset: Path, *extra: str) -> list[dict]:
-    return ablation.main(["--preset", str(preset), *ONE, "--out", str(out), *extra])
 
 
 def _status(results: list[dict]) -> dict[str, str]:
@@ -90,15 +43,15 @@ def test_settings_hash_is_canonical_and_differences_name_the_keys():
 
 def test_rerun_with_other_timesteps_is_refused_then_replaced(tmp_path, preset, no_training):
     out = tmp_path / "out"
-    assert _status(_main(out, preset)) == {RUN: "done", "baselines-every_step-s0": "done"}
+    assert _status(run_main(out, preset)) == {RUN: "done", "baselines-every_step-s0": "done"}
     stamp = (out / "runs" / RUN / "result.json").stat().st_mtime_ns
-    assert set(_status(_main(out, preset)).values()) == {"skipped"}  # same settings: reused
+    assert set(_status(run_main(out, preset)).values()) == {"skipped"}  # same settings: reused
     with pytest.raises(SystemExit, match=rf"(?s)'{out}/runs/{RUN}' was trained with other "
                                          r"settings .*timesteps: 200 → 400.*fresh --out, or "
                                          r"--replace"):
-        _main(out, preset, "--timesteps", "400")
+        run_main(out, preset, "--timesteps", "400")
     assert (out / "runs" / RUN / "result.json").stat().st_mtime_ns == stamp  # untouched
-    status = _status(_main(out, preset, "--timesteps", "400", "--replace"))
+    status = _status(run_main(out, preset, "--timesteps", "400", "--replace"))
     assert status == {RUN: "done", "baselines-every_step-s0": "skipped"}
     moved = out / "replaced" / f"{RUN}-1"
     assert json.loads((moved / "result.json").read_text())["steps"] == 200  # kept, not lost
@@ -107,9 +60,9 @@ def test_rerun_with_other_timesteps_is_refused_then_replaced(tmp_path, preset, n
 
 def test_extend_trains_a_run_on_as_one_more_segment(tmp_path, preset, no_training):
     out = tmp_path / "out"
-    _main(out, preset)
+    run_main(out, preset)
     run_dir = out / "runs" / RUN
-    assert _status(_main(out, preset, "--timesteps", "400", "--extend"))[RUN] == "done"
+    assert _status(run_main(out, preset, "--timesteps", "400", "--extend"))[RUN] == "done"
     segments = json.loads((run_dir / "progress.json").read_text())["segments"]
     assert [s["offset"] for s in segments] == [0, 200]  # the first 200 steps kept
     record = json.loads((run_dir / "settings.json").read_text())
@@ -120,20 +73,20 @@ def test_extend_trains_a_run_on_as_one_more_segment(tmp_path, preset, no_trainin
     # fewer steps is not an extension: refused like any other difference
     with pytest.raises(SystemExit, match=r"(?s)timesteps: 400 → 300\); --extend: needs more "
                                          r"timesteps than the 400 trained.*--replace"):
-        _main(out, preset, "--timesteps", "300", "--extend")
+        run_main(out, preset, "--timesteps", "300", "--extend")
 
 
 def test_extend_extends_nothing_when_another_folder_is_refused(tmp_path, preset, no_training):
     out = tmp_path / "out"
     two = ["--agents", "a2c_lstm", "reinforce_lstm"]
-    _main(out, preset, *two)
+    run_main(out, preset, *two)
     other = out / "runs" / "reinforce_lstm-every_step-s0" / "settings.json"
     record = json.loads(other.read_text())
     record["settings"]["seed"] = 5  # trained with another seed: not an extension
     other.write_text(json.dumps(record))
     with pytest.raises(SystemExit, match=r"(?s)reinforce_lstm.*--extend: settings other than "
                                          r"timesteps differ \(seed\)"):
-        _main(out, preset, *two, "--timesteps", "400", "--extend")
+        run_main(out, preset, *two, "--timesteps", "400", "--extend")
     kept = json.loads((out / "runs" / RUN / "settings.json").read_text())
     assert kept["settings"]["timesteps"] == 200 and "extended_from" not in kept
 
@@ -168,13 +121,13 @@ def test_run_folder_without_recorded_settings_is_refused(tmp_path, preset):
     (legacy / "progress.json").write_text('{"segments": []}')  # training, settings unknown
     with pytest.raises(SystemExit, match=rf"'{legacy}' holds training whose settings were "
                                          "not recorded"):
-        _main(out, preset)
+        run_main(out, preset)
     assert not (out / "invocations.jsonl").exists()  # refused before anything is recorded
 
 
 def test_short_corrupt_or_missing_tables_are_recomputed(tmp_path, preset, no_training):
     out = tmp_path / "out"
-    _main(out, preset)
+    run_main(out, preset)
     short = out / "runs" / RUN / "eval" / "test_agent.csv"
     read_table(short).head(1).to_csv(short, index=False)  # right hash, 1 of 2 episodes
     corrupt = out / "runs" / RUN / "eval" / "train_agent.csv"
@@ -182,7 +135,7 @@ def test_short_corrupt_or_missing_tables_are_recomputed(tmp_path, preset, no_tra
     missing = out / "baselines" / "baselines-every_step-s0" / "test_oracle.csv"
     missing.unlink()
     with pytest.warns(UserWarning) as warned:
-        status = _status(_main(out, preset))
+        status = _status(run_main(out, preset))
     assert status == {RUN: "done", "baselines-every_step-s0": "done"}
     messages = sorted(str(w.message) for w in warned if "recomputing" in str(w.message))
     assert len(messages) == 2
@@ -196,12 +149,12 @@ def test_short_corrupt_or_missing_tables_are_recomputed(tmp_path, preset, no_tra
 def test_other_evaluation_settings_recompute_the_tables_and_keep_the_training(
         tmp_path, preset, no_training):
     out = tmp_path / "out"
-    _main(out, preset)
+    run_main(out, preset)
     three = ablation.load_preset(str(preset))
     three["eval"]["episodes"] = 3  # evaluation settings only: the training is reused
     (tmp_path / "three.yml").write_text(json.dumps(three))
     with pytest.warns(UserWarning, match="computed with other settings"):
-        status = _status(_main(out, tmp_path / "three.yml"))
+        status = _status(run_main(out, tmp_path / "three.yml"))
     assert status == {RUN: "done", "baselines-every_step-s0": "done"}
     assert len(read_table(out / "runs" / RUN / "eval" / "test_agent.csv")) == 3
     progress = json.loads((out / "runs" / RUN / "progress.json").read_text())
@@ -252,7 +205,7 @@ def test_preset_schema_errors_name_the_key_and_what_was_expected(tmp_path, body,
 
 def test_corrupt_run_records_name_the_file_and_the_fix(tmp_path, preset, no_training):
     out = tmp_path / "out"
-    _main(out, preset)
+    run_main(out, preset)
     spec = next(r for r in ablation.plan(ablation.load_preset(str(preset)))[0]
                 if r.run_id == RUN)
     run_dir = out / "runs" / RUN
@@ -271,7 +224,7 @@ def test_corrupt_run_records_name_the_file_and_the_fix(tmp_path, preset, no_trai
 
 def test_corrupt_or_missing_table_is_named_in_the_report(tmp_path, preset, no_training):
     out = tmp_path / "out"
-    _main(out, preset)
+    run_main(out, preset)
     baselines = out / "baselines" / "baselines-every_step-s0"
     (baselines / "test_oracle.csv").unlink()
     (out / "runs" / RUN / "eval" / "train_agent.csv").write_bytes(b'episode,"scene\n\xff')
@@ -291,7 +244,7 @@ def test_corrupt_or_missing_table_is_named_in_the_report(tmp_path, preset, no_tr
 def test_report_leaves_out_a_run_finished_with_other_settings_than_planned(
         tmp_path, preset, no_training):
     out = tmp_path / "out"
-    _main(out, preset)
+    run_main(out, preset)
     record = out / "runs" / RUN / "result.json"
     res = json.loads(record.read_text())
     record.write_text(json.dumps({**res, "hash": "0" * 64}))
@@ -303,8 +256,8 @@ def test_report_leaves_out_a_run_finished_with_other_settings_than_planned(
 
 def test_each_invocation_appends_its_record(tmp_path, preset, no_training):
     out = tmp_path / "out"
-    _main(out, preset)
-    _main(out, preset, "--seeds", "3")
+    run_main(out, preset)
+    run_main(out, preset, "--seeds", "3")
     first, second = read_invocations(out)
     assert first["argv"] == ["--preset", str(preset), *ONE, "--out", str(out)]
     assert first["seeds"] == [0]
@@ -320,8 +273,8 @@ def test_each_invocation_appends_its_record(tmp_path, preset, no_training):
 def test_report_writes_its_manifest_and_prints_the_verdicts(tmp_path, preset, no_training,
                                                             capsys):
     out = tmp_path / "out"
-    _main(out, preset)
-    _main(out, preset, "--seeds", "3")
+    run_main(out, preset)
+    run_main(out, preset, "--seeds", "3")
     capsys.readouterr()
     report.main([str(out)])
     printed = capsys.readouterr().out

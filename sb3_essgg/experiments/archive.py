@@ -1,0 +1,106 @@
+"""Keep what a report is made of, without the checkpoints, so that it can be remade later.
+
+``python -m sb3_essgg.experiments.archive OUT DEST`` copies the finished runs
+(``runs/*/result.json``) and baselines (``baselines/*/done.json``) of the experiment folder
+``OUT`` into ``DEST`` without their model files (``*.zip``, ``*.pkl``, ``*.pt``: SB3
+checkpoints, VecNormalize statistics, torch saves), and merges ``OUT``'s ``invocations.jsonl``
+into ``DEST``'s (its lines not yet there, appended in order, so a later invocation still wins).
+What is left is what :mod:`.report` reads: the evaluation tables, the Monitor CSVs, the
+TensorBoard logs, the settings and result records, the trajectory images. Then
+``python -m sb3_essgg.experiments.report DEST`` writes the same report as for ``OUT``, and
+archives of several folders (other seeds, other sessions) merge into one report.
+
+Unfinished runs are not copied: without their checkpoints they could not resume (they are
+listed, to rerun in ``OUT``). A folder already in ``DEST`` is replaced whole, through a
+temporary copy and renames, so an interrupted archive leaves each folder old or new, never half.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import sys
+from pathlib import Path
+
+from sb3_essgg.experiments.invocations import FILE
+from sb3_essgg.io import atomic_write_text
+
+#: Suffixes of the files an archive leaves out: what the report never reads.
+MODEL_SUFFIXES = (".zip", ".pkl", ".pt", ".pth")
+#: (folder of ``OUT``, the record that says a folder in it is finished)
+FINISHED = (("runs", "result.json"), ("baselines", "done.json"))
+
+
+def _skip_models(folder: str, names: list[str]) -> set[str]:
+    return {n for n in names if n.endswith(MODEL_SUFFIXES)}
+
+
+def _replace_folder(src: Path, dst: Path) -> None:
+    """Copy ``src`` (minus model files) to ``dst``, replacing what was there in one rename."""
+    tmp, old = dst.with_name(f".tmp-{dst.name}"), dst.with_name(f".old-{dst.name}")
+    for stale in (tmp, old):
+        if stale.exists():
+            shutil.rmtree(stale)
+    shutil.copytree(src, tmp, ignore=_skip_models)
+    if dst.exists():
+        dst.rename(old)
+    tmp.rename(dst)
+    if old.exists():
+        shutil.rmtree(old)
+
+
+def _merge_invocations(out: Path, dest: Path) -> int:
+    """Append ``out``'s invocation lines that ``dest`` lacks; the number appended."""
+    src = out / FILE
+    if not src.exists():
+        return 0
+    have = (dest / FILE).read_text().splitlines() if (dest / FILE).exists() else []
+    new = [line for line in src.read_text().splitlines() if line.strip() and line not in have]
+    if new:
+        atomic_write_text(dest / FILE, "".join(f"{line}\n" for line in have + new))
+    return len(new)
+
+
+def archive(out: Path, dest: Path) -> dict[str, list[str]]:
+    """Copy ``out``'s finished runs and baselines and its invocation log into ``dest``.
+
+    Returns:
+        ``{"copied": [...], "unfinished": [...]}``: folder names relative to ``out``.
+    """
+    out, dest = Path(out), Path(dest)
+    if not (out / FILE).exists():
+        raise FileNotFoundError(f"{out}: no {FILE}: not an experiment folder of the ablation "
+                                f"runner (python -m sb3_essgg.experiments.ablation --out)")
+    if out.resolve() == dest.resolve():
+        raise ValueError(f"{dest}: the archive must be another folder than the experiment")
+    done: dict[str, list[str]] = {"copied": [], "unfinished": []}
+    for kind, record in FINISHED:
+        for folder in sorted(p for p in (out / kind).glob("*") if p.is_dir()):
+            name = f"{kind}/{folder.name}"
+            if not (folder / record).exists():
+                done["unfinished"].append(name)
+                continue
+            (dest / kind).mkdir(parents=True, exist_ok=True)
+            _replace_folder(folder, dest / kind / folder.name)
+            done["copied"].append(name)
+    _merge_invocations(out, dest)
+    return done
+
+
+def main(argv: list[str] | None = None) -> dict[str, list[str]]:
+    p = argparse.ArgumentParser(prog="python -m sb3_essgg.experiments.archive",
+                                description="Copy an experiment's finished runs and baselines "
+                                            "without their checkpoints, for a later report.")
+    p.add_argument("out", type=Path, help="the experiment folder (--out of the runner)")
+    p.add_argument("dest", type=Path, help="the archive (created, or merged into)")
+    args = p.parse_args(argv)
+    done = archive(args.out, args.dest)
+    print(f"archived {len(done['copied'])} folders of {args.out} into {args.dest}")
+    for name in done["unfinished"]:
+        print(f"not finished, left out: {name} (rerun the runner on {args.out})",
+              file=sys.stderr)
+    return done
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,60 @@
+"""An archive (experiments/archive.py) keeps what the report reads and nothing it does not:
+the report of an archive equals the experiment's, and archives of two folders merge."""
+
+from __future__ import annotations
+
+import json
+
+import pandas as pd
+import pytest
+from runner_standin import RUN, run_main
+
+from sb3_essgg.experiments import archive
+from sb3_essgg.experiments.report import write_report
+
+
+def _tables(folder):
+    report = folder / "report"
+    return {name: pd.read_csv(report / name) for name in ("results.csv", "verdicts.csv")}
+
+
+def test_report_of_an_archive_equals_the_experiments_and_has_no_checkpoints(
+        tmp_path, preset, no_training):
+    out, dest = tmp_path / "out", tmp_path / "archive"
+    run_main(out, preset)
+    run_main(out, preset, "--seeds", "3")
+    write_report(out)
+    assert list(out.rglob("*.zip"))  # the stand-in's checkpoints, which the archive drops
+    done = archive.main([str(out), str(dest)])
+    assert sorted(done["copied"]) == sorted(
+        f"{kind}/{p.name}" for kind in ("runs", "baselines") for p in (out / kind).iterdir())
+    assert not list(dest.rglob("*.zip"))
+    write_report(dest)
+    for name, table in _tables(out).items():
+        pd.testing.assert_frame_equal(_tables(dest)[name], table, obj=name)
+    assert (dest / "invocations.jsonl").read_text() == (out / "invocations.jsonl").read_text()
+
+
+def test_archives_of_two_folders_merge_and_unfinished_runs_stay_out(tmp_path, preset,
+                                                                    no_training, capsys):
+    first, second, dest = tmp_path / "a", tmp_path / "b", tmp_path / "archive"
+    run_main(first, preset)
+    run_main(second, preset, "--seeds", "3")
+    unfinished = second / "runs" / RUN.replace("-s0", "-s7")
+    unfinished.mkdir()
+    archive.main([str(first), str(dest)])
+    archive.main([str(first), str(dest)])  # again: replaced, the log not doubled
+    done = archive.main([str(second), str(dest)])
+    assert done["unfinished"] == [f"runs/{unfinished.name}"]
+    assert f"not finished, left out: runs/{unfinished.name}" in capsys.readouterr().err
+    assert not (dest / "runs" / unfinished.name).exists()
+    lines = (dest / "invocations.jsonl").read_text().splitlines()
+    assert [json.loads(line)["seeds"] for line in lines] == [[0], [3]]
+    write_report(dest)
+    seeds = set(pd.read_csv(dest / "report" / "results.csv")["seed"])
+    assert seeds == {0, 3}
+
+
+def test_archive_refuses_a_folder_that_is_no_experiment(tmp_path):
+    with pytest.raises(FileNotFoundError, match="no invocations.jsonl: not an experiment"):
+        archive.archive(tmp_path, tmp_path / "archive")
