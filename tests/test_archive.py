@@ -29,10 +29,13 @@ def test_report_of_an_archive_equals_the_experiments_and_has_no_checkpoints(
     assert sorted(done["copied"]) == sorted(
         f"{kind}/{p.name}" for kind in ("runs", "baselines") for p in (out / kind).iterdir())
     assert not list(dest.rglob("*.zip"))
+    for path in dest.rglob("*"):  # the experiment's path is written OUT: readable elsewhere
+        assert path.suffix == ".png" or not path.is_file() or str(out) not in path.read_text()
     write_report(dest)
     for name, table in _tables(out).items():
         pd.testing.assert_frame_equal(_tables(dest)[name], table, obj=name)
-    assert (dest / "invocations.jsonl").read_text() == (out / "invocations.jsonl").read_text()
+    assert (dest / "invocations.jsonl").read_text() == \
+        (out / "invocations.jsonl").read_text().replace(str(out), "OUT")
 
 
 def test_archives_of_two_folders_merge_and_unfinished_runs_stay_out(tmp_path, preset,

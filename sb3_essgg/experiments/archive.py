@@ -3,8 +3,10 @@
 ``python -m sb3_essgg.experiments.archive OUT DEST`` copies the finished runs
 (``runs/*/result.json``) and baselines (``baselines/*/done.json``) of the experiment folder
 ``OUT`` into ``DEST`` without their model files (``*.zip``, ``*.pkl``, ``*.pt``: SB3
-checkpoints, VecNormalize statistics, torch saves), and merges ``OUT``'s ``invocations.jsonl``
-into ``DEST``'s (its lines not yet there, appended in order, so a later invocation still wins).
+checkpoints, VecNormalize statistics, torch saves) and the zoo's printout and command line
+(``train.log``, ``command.txt``), and merges ``OUT``'s ``invocations.jsonl`` into ``DEST``'s
+(its lines not yet there, appended in order, so a later invocation still wins). In the text
+records the absolute path of ``OUT`` is written ``OUT``: an archive is read on other machines.
 What is left is what :mod:`.report` reads: the evaluation tables, the Monitor CSVs, the
 TensorBoard logs, the settings and result records, the trajectory images. Then
 ``python -m sb3_essgg.experiments.report DEST`` writes the same report as for ``OUT``, and
@@ -25,23 +27,38 @@ from pathlib import Path
 from sb3_essgg.experiments.invocations import FILE
 from sb3_essgg.io import atomic_write_text
 
-#: Suffixes of the files an archive leaves out: what the report never reads.
+#: Suffixes and names of the files an archive leaves out: what the report never reads.
 MODEL_SUFFIXES = (".zip", ".pkl", ".pt", ".pth")
+LEFT_OUT = ("train.log", "command.txt")
+#: Text records in which the experiment folder's path is written ``OUT``.
+TEXT_SUFFIXES = (".json", ".jsonl", ".yml", ".yaml", ".py", ".txt")
 #: (folder of ``OUT``, the record that says a folder in it is finished)
 FINISHED = (("runs", "result.json"), ("baselines", "done.json"))
 
 
-def _skip_models(folder: str, names: list[str]) -> set[str]:
-    return {n for n in names if n.endswith(MODEL_SUFFIXES)}
+def _left_out(folder: str, names: list[str]) -> set[str]:
+    return {n for n in names if n.endswith(MODEL_SUFFIXES) or n in LEFT_OUT}
 
 
-def _replace_folder(src: Path, dst: Path) -> None:
-    """Copy ``src`` (minus model files) to ``dst``, replacing what was there in one rename."""
+def _redact(folder: Path, out: Path) -> None:
+    """Write ``out``'s absolute path as ``OUT`` in the text records under ``folder``."""
+    prefix = str(out.resolve())
+    for path in folder.rglob("*"):
+        if path.is_file() and path.suffix in TEXT_SUFFIXES:
+            text = path.read_text()
+            if prefix in text:
+                path.write_text(text.replace(prefix, "OUT"))
+
+
+def _replace_folder(src: Path, dst: Path, out: Path) -> None:
+    """Copy ``src`` (minus what is left out) to ``dst``, replacing what was there in one
+    rename."""
     tmp, old = dst.with_name(f".tmp-{dst.name}"), dst.with_name(f".old-{dst.name}")
     for stale in (tmp, old):
         if stale.exists():
             shutil.rmtree(stale)
-    shutil.copytree(src, tmp, ignore=_skip_models)
+    shutil.copytree(src, tmp, ignore=_left_out)
+    _redact(tmp, out)
     if dst.exists():
         dst.rename(old)
     tmp.rename(dst)
@@ -55,7 +72,8 @@ def _merge_invocations(out: Path, dest: Path) -> int:
     if not src.exists():
         return 0
     have = (dest / FILE).read_text().splitlines() if (dest / FILE).exists() else []
-    new = [line for line in src.read_text().splitlines() if line.strip() and line not in have]
+    lines = src.read_text().replace(str(out.resolve()), "OUT").splitlines()
+    new = [line for line in lines if line.strip() and line not in have]
     if new:
         atomic_write_text(dest / FILE, "".join(f"{line}\n" for line in have + new))
     return len(new)
@@ -81,7 +99,7 @@ def archive(out: Path, dest: Path) -> dict[str, list[str]]:
                 done["unfinished"].append(name)
                 continue
             (dest / kind).mkdir(parents=True, exist_ok=True)
-            _replace_folder(folder, dest / kind / folder.name)
+            _replace_folder(folder, dest / kind / folder.name, out)
             done["copied"].append(name)
     _merge_invocations(out, dest)
     return done
