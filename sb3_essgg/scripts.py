@@ -88,6 +88,16 @@ def report() -> None:
     _main("sb3_essgg.experiments.report")
 
 
+def archive() -> None:
+    """``essgg-archive``: ``python -m sb3_essgg.experiments.archive``."""
+    _main("sb3_essgg.experiments.archive")
+
+
+def thesis_tables() -> None:
+    """``essgg-thesis-tables``: ``python -m sb3_essgg.experiments.thesis_tables``."""
+    _main("sb3_essgg.experiments.thesis_tables")
+
+
 def optimal_length() -> None:
     """``essgg-optimal-length``: ``python -m sb3_essgg.experiments.optimal_length``."""
     _main("sb3_essgg.experiments.optimal_length")

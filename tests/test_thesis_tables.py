@@ -50,3 +50,21 @@ def test_verdict_needs_recall_and_steps_within_tolerance():
 def test_no_thesis_agent_gives_no_section():
     table = thesis_table(pd.DataFrame([_row("explorer_thesis", "test", 0, 0.97, 21.0)]))
     assert table.empty and thesis_lines(table) == []
+
+
+def test_tables_over_several_reports_count_each_seed_once(tmp_path, capsys):
+    from sb3_essgg.experiments.thesis_tables import main
+
+    first, second = tmp_path / "a.csv", tmp_path / "b.csv"
+    pd.DataFrame([_row("a2c_lstm", "test", 0, 0.80, 25.0)]).to_csv(first, index=False)
+    pd.DataFrame([_row("a2c_lstm", "test", 1, 0.86, 27.0)]).to_csv(second, index=False)
+    table = main([str(first), str(second), "--out", str(tmp_path / "thesis.csv")])
+    row = table.iloc[0]
+    assert row.seeds == 2 and row.node_recall == pytest.approx(0.83)
+    assert pd.read_csv(tmp_path / "thesis.csv")["seeds"].tolist() == [2]
+    assert "| a2c_lstm | every_step | test | 2 | 0.830 ± 0.042 |" in capsys.readouterr().out
+    with pytest.raises(ValueError, match=r"a2c_lstm seed 0 \(test, every_step\) is in .*a.csv "
+                                         r"and .*c.csv: give each run's rows once"):
+        pd.DataFrame([_row("a2c_lstm", "test", 0, 0.81, 25.0)]).to_csv(tmp_path / "c.csv",
+                                                                       index=False)
+        main([str(first), str(tmp_path / "c.csv")])

@@ -9,11 +9,21 @@ An agent *reproduces* a split when its Node Recall lies within :data:`RECALL_TOL
 of the thesis's and its mean steps within :data:`STEPS_TOLERANCE` (2) of the thesis's — both,
 on the seed means. The train split of the comparison is the report's "train (training
 episodes)" rows (the thesis's own protocol), the test split its "test" rows.
+
+``python -m sb3_essgg.experiments.thesis_tables RESULTS.csv ... --out thesis.csv`` makes the
+comparison over the per-seed rows of several reports (their ``results.csv``): seeds reported
+from folders whose episodes are not kept still count in the means and stds, where the
+report's verdicts, which need the episodes, cannot take them.
 """
 
 from __future__ import annotations
 
+import argparse
+from pathlib import Path
+
 import pandas as pd
+
+from sb3_essgg.experiments.episodes import write_table
 
 RECALL_TOLERANCE = 0.03
 STEPS_TOLERANCE = 2.0
@@ -97,3 +107,37 @@ def thesis_lines(table: pd.DataFrame) -> list[str]:
             f"{r.steps_diff:+.2f} | {r.steps_for_score_1:.2f} | {sfs} | "
             f"{'yes' if r.reproduced else 'no'} |")
     return lines + [""]
+
+
+def merged_results(paths: list[Path]) -> pd.DataFrame:
+    """The per-seed rows of several reports' ``results.csv``, refusing a seed that two of
+    them hold (it would count twice)."""
+    frames = [pd.read_csv(p).assign(_file=str(p)) for p in paths]
+    rows = pd.concat(frames, ignore_index=True)
+    key = ["who", "split", "visibility_update", "seed"]
+    twice = rows[rows.duplicated(key, keep=False)]
+    if len(twice):
+        first = twice.iloc[0]
+        files = sorted(set(twice[(twice[key] == first[key]).all(axis=1)]["_file"]))
+        raise ValueError(f"{first['who']} seed {first['seed']} ({first['split']}, "
+                         f"{first['visibility_update']}) is in {' and '.join(files)}: give each "
+                         f"run's rows once")
+    return rows.drop(columns="_file")
+
+
+def main(argv: list[str] | None = None) -> pd.DataFrame:
+    p = argparse.ArgumentParser(prog="python -m sb3_essgg.experiments.thesis_tables",
+                                description="Tables 3-7 against the thesis over the per-seed "
+                                            "rows of one or more reports.")
+    p.add_argument("results", type=Path, nargs="+", help="reports' results.csv files")
+    p.add_argument("--out", type=Path, help="write the table as CSV here")
+    args = p.parse_args(argv)
+    table = thesis_table(merged_results(args.results))
+    if args.out is not None:
+        write_table(table, args.out)
+    print("\n".join(thesis_lines(table)) or "no thesis agent in these rows")
+    return table
+
+
+if __name__ == "__main__":
+    main()
