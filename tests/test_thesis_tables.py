@@ -56,8 +56,9 @@ def test_tables_over_several_reports_count_each_seed_once(tmp_path, capsys):
     from sb3_essgg.experiments.thesis_tables import main
 
     first, second = tmp_path / "a.csv", tmp_path / "b.csv"
-    pd.DataFrame([_row("a2c_lstm", "test", 0, 0.80, 25.0)]).to_csv(first, index=False)
-    pd.DataFrame([_row("a2c_lstm", "test", 1, 0.86, 27.0)]).to_csv(second, index=False)
+    oracle = _row("oracle", "test", 0, 1.0, 16.5, kind="oracle")  # in both: not an agent's
+    pd.DataFrame([_row("a2c_lstm", "test", 0, 0.80, 25.0), oracle]).to_csv(first, index=False)
+    pd.DataFrame([_row("a2c_lstm", "test", 1, 0.86, 27.0), oracle]).to_csv(second, index=False)
     table = main([str(first), str(second), "--out", str(tmp_path / "thesis.csv")])
     row = table.iloc[0]
     assert row.seeds == 2 and row.node_recall == pytest.approx(0.83)

@@ -110,10 +110,11 @@ def thesis_lines(table: pd.DataFrame) -> list[str]:
 
 
 def merged_results(paths: list[Path]) -> pd.DataFrame:
-    """The per-seed rows of several reports' ``results.csv``, refusing a seed that two of
-    them hold (it would count twice)."""
+    """The agents' per-seed rows of several reports' ``results.csv``, refusing an agent's seed
+    that two of them hold (it would count twice; baselines shared by reports are dropped)."""
     frames = [pd.read_csv(p).assign(_file=str(p)) for p in paths]
     rows = pd.concat(frames, ignore_index=True)
+    rows = rows[rows["kind"] == "agent"]
     key = ["who", "split", "visibility_update", "seed"]
     twice = rows[rows.duplicated(key, keep=False)]
     if len(twice):
