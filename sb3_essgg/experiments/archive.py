@@ -40,14 +40,20 @@ def _left_out(folder: str, names: list[str]) -> set[str]:
     return {n for n in names if n.endswith(MODEL_SUFFIXES) or n in LEFT_OUT}
 
 
+def _redacted(text: str, out: Path) -> str:
+    """``text`` with ``out``'s absolute path (as given and with links resolved) written OUT."""
+    for prefix in sorted({str(out.absolute()), str(out.resolve())}, key=len, reverse=True):
+        text = text.replace(prefix, "OUT")
+    return text
+
+
 def _redact(folder: Path, out: Path) -> None:
     """Write ``out``'s absolute path as ``OUT`` in the text records under ``folder``."""
-    prefix = str(out.resolve())
     for path in folder.rglob("*"):
         if path.is_file() and path.suffix in TEXT_SUFFIXES:
             text = path.read_text()
-            if prefix in text:
-                path.write_text(text.replace(prefix, "OUT"))
+            if _redacted(text, out) != text:
+                path.write_text(_redacted(text, out))
 
 
 def _replace_folder(src: Path, dst: Path, out: Path) -> None:
@@ -72,7 +78,7 @@ def _merge_invocations(out: Path, dest: Path) -> int:
     if not src.exists():
         return 0
     have = (dest / FILE).read_text().splitlines() if (dest / FILE).exists() else []
-    lines = src.read_text().replace(str(out.resolve()), "OUT").splitlines()
+    lines = _redacted(src.read_text(), out).splitlines()
     new = [line for line in lines if line.strip() and line not in have]
     if new:
         atomic_write_text(dest / FILE, "".join(f"{line}\n" for line in have + new))
