@@ -10,7 +10,7 @@ records the absolute path of ``OUT`` is written ``OUT``: an archive is read on o
 What is left is what :mod:`.report` reads: the evaluation tables, the Monitor CSVs, the
 TensorBoard logs, the settings and result records, the trajectory images. Then
 ``python -m sb3_essgg.experiments.report DEST`` writes the same report as for ``OUT``, and
-archives of several folders (other seeds, other sessions) merge into one report.
+archives of several folders (other seeds, other machines) merge into one report.
 
 Unfinished runs are not copied: without their checkpoints they could not resume (they are
 listed, to rerun in ``OUT``). A folder already in ``DEST`` is replaced whole, through a
@@ -52,8 +52,9 @@ def _redact(folder: Path, out: Path) -> None:
     for path in folder.rglob("*"):
         if path.is_file() and path.suffix in TEXT_SUFFIXES:
             text = path.read_text()
-            if _redacted(text, out) != text:
-                path.write_text(_redacted(text, out))
+            redacted = _redacted(text, out)
+            if redacted != text:
+                path.write_text(redacted)
 
 
 def _replace_folder(src: Path, dst: Path, out: Path) -> None:

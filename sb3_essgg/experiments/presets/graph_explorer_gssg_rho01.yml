@@ -4,9 +4,9 @@
 # with the entropy coefficient 0.001 (graph_explorer_gssg_ent); on the train kitchens the
 # frontier explorer gains 0.024 Node Recall from 26 to 40 steps (0.926 -> 0.950), 0.0017 a
 # step: below rho 0.003, but a margin of only 0.02 an episode for the value function to see.
-# A larger rho makes stopping pay more. Same
-# budget and evaluation as the graph_explorer preset (200k, deterministic, 100 episodes per
-# split, equal-length baselines); its own OUT, since the runs keep the registry name.
+# A larger rho makes stopping pay more. Same budget and evaluation as the graph_explorer
+# preset (200k, deterministic, 100 episodes per split, equal-length baselines); its own OUT,
+# since the runs keep the registry name.
 description: graph_explorer_gssg with rho 0.01, 3 seeds x 200k
 agents: [graph_explorer_gssg]
 seeds: [0, 1, 2]
