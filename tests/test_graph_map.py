@@ -1,4 +1,5 @@
-"""The graph + map input: ExplorerObservation keeping the graphs, and GraphMapExtractor."""
+"""The graph + map input: ExplorerObservation keeping the graphs, GraphMapExtractor, and the
+graph extractor with the agent's scalars only."""
 
 from __future__ import annotations
 
@@ -8,18 +9,21 @@ import torch
 from stable_baselines3.common.preprocessing import preprocess_obs
 
 from sb3_essgg.envs.essgg_env import ESSGGEnv
-from sb3_essgg.envs.explorer_obs import ExplorerObservation
+from sb3_essgg.envs.explorer_obs import SCALARS, ExplorerObservation
+from sb3_essgg.features.extractor import ESSGGExtractor
 from sb3_essgg.features.graph_map import GraphMapExtractor
+from sb3_essgg.zoo.graph_explorer import graph_explorer_hyperparams
 
 ACTIONS = [(1, 0), (0, 1), (1, 0), (2, 0), (0, 2), (3, 0)]
 
 
-def _play(keep_graphs: bool) -> tuple[ExplorerObservation, list[dict]]:
+def _play(keep_graphs: bool, actions: list[tuple[int, int]] = ACTIONS,
+          **wrapper: int) -> tuple[ExplorerObservation, list[dict]]:
     env = ExplorerObservation(ESSGGEnv(scenes="FloorPlan2", observe_rgb=False),
-                              keep_graphs=keep_graphs)
+                              keep_graphs=keep_graphs, **wrapper)
     obs, _ = env.reset(seed=3)
     out = [obs]
-    for a in ACTIONS:
+    for a in actions:
         obs, *_ = env.step(np.array(a))
         out.append(obs)
     return env, out
@@ -56,3 +60,41 @@ def test_graph_map_extractor_concatenates_both_branches():
     with pytest.raises(ValueError, match=r"keep_graphs=True"):
         GraphMapExtractor(ExplorerObservation(ESSGGEnv(scenes="FloorPlan2",
                                                        observe_rgb=False)).observation_space)
+
+
+def _batch(env: ExplorerObservation, obs: list[dict]) -> dict[str, torch.Tensor]:
+    space = env.observation_space
+    return preprocess_obs({k: torch.as_tensor(np.stack([np.asarray(o[k]) for o in obs]))
+                           for k in space.spaces}, space)
+
+
+def test_graph_extractor_appends_the_scalars_and_nothing_of_the_map():
+    env, obs = _play(True, [(1, 0)] * 7 + [(0, 1)], radius=1, view_depth=0)  # 7th move blocked
+    batch = _batch(env, obs)
+    kwargs = dict(vision="none", graph_hidden=8, graph_layers=1, node_frame="egocentric",
+                  graphs=("gssg",))
+    plain = ESSGGExtractor(env.observation_space, **kwargs)
+    ext = ESSGGExtractor(env.observation_space, **kwargs, scalars=True)
+    ext.load_state_dict(plain.state_dict())  # no weights of its own: the same state dict
+    k = env.observation_space["scalars"].shape[0]
+    assert ext.features_dim == plain.features_dim + k
+    with torch.no_grad():
+        out = ext(batch)
+        torch.testing.assert_close(out[:, :plain.features_dim], plain(batch))
+        torch.testing.assert_close(out[:, plain.features_dim:], batch["scalars"])
+        batch["map"] = torch.rand_like(batch["map"])  # the map is not read
+        torch.testing.assert_close(ext(batch), out)
+    move_ok = SCALARS.index("move_ok")
+    assert set(out[:, plain.features_dim + move_ok].tolist()) == {0.0, 1.0}  # a move failed
+    with pytest.raises(ValueError, match=r"scalars=True needs the 'scalars' observation"):
+        ESSGGExtractor(ESSGGEnv(scenes="FloorPlan2", observe_rgb=False).observation_space,
+                       **kwargs, scalars=True)
+
+
+def test_scalars_block_wraps_the_env_and_excludes_the_map_explorer():
+    block = graph_explorer_hyperparams(graphs=("gssg",), with_scalars=True)
+    wrapper = block["env_wrapper"][0]["sb3_essgg.envs.explorer_obs.ExplorerObservation"]
+    assert wrapper == {"radius": 1, "view_depth": 0, "keep_graphs": True}
+    assert block["policy_kwargs"]["features_extractor_kwargs"]["scalars"] is True
+    with pytest.raises(ValueError, match="with_scalars is for the graph-only extractor"):
+        graph_explorer_hyperparams(with_map=True, with_scalars=True)

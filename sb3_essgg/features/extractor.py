@@ -12,7 +12,11 @@ Per step, from the ``ESSGG-v0`` Dict observation (as preprocessed by SB3: Boxes 
 * last action — a learned embedding of the 16 values (START included) → ``action_dim`` (32),
   applied to SB3's one-hot encoding (a bias-free linear layer on a one-hot *is* an embedding);
 * LSSG and GSSG — two :class:`GraphEncoder` with separate weights → 2·``graph_hidden`` each
-  (``graphs=("gssg",)``: the GSSG alone, one encoder, half the graph work).
+  (``graphs=("gssg",)``: the GSSG alone, one encoder, half the graph work);
+* optionally (``scalars=True``) the agent's own state beside them: the ``scalars`` vector of
+  :class:`~sb3_essgg.envs.explorer_obs.ExplorerObservation` (K = 22: t / max_steps, GSSG
+  counts, whether the last move succeeded, whether the pose was visited before, the last
+  action one-hot), passed through as it is.
 
 ``features_dim`` = 512 + 32 + 512 + 512 = 1568 with the thesis sizes (1056 without vision).
 """
@@ -119,6 +123,9 @@ class ESSGGExtractor(BaseFeaturesExtractor):
     :param graphs: the scene graphs encoded, each by its own encoder, in the order LSSG, GSSG:
         both (thesis), or ``("gssg",)`` / ``("lssg",)`` for one alone — the other's
         observation keys are then not read, and ``features_dim`` has 2·``graph_hidden`` less.
+    :param scalars: also append the observation's ``scalars`` (B, K) unchanged (no map: a
+        ``map`` key is not read), for an env in ``ExplorerObservation(keep_graphs=True)``;
+        ``features_dim`` grows by K.
     """
 
     def __init__(self, observation_space: spaces.Dict, vision: str = "finetune",
@@ -127,7 +134,7 @@ class ESSGGExtractor(BaseFeaturesExtractor):
                  graph_layers: int = 2, pretrained_encoder: str | None = None,
                  keep_loaded_weights: bool = True, acting_memo: bool | None = None,
                  node_frame: str = "world", dedupe: bool | None = None,
-                 graphs: tuple[str, ...] | list[str] = GRAPHS) -> None:
+                 graphs: tuple[str, ...] | list[str] = GRAPHS, scalars: bool = False) -> None:
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
         graphs = tuple(graphs)
@@ -140,14 +147,19 @@ class ESSGGExtractor(BaseFeaturesExtractor):
                     if vision == "cached" else "create the env with observe_rgb=True")
             raise ValueError(f"vision={vision!r} needs the {needs!r} observation: {hint}, or "
                              "use vision='none'")
+        if scalars and "scalars" not in observation_space.spaces:
+            raise ValueError("scalars=True needs the 'scalars' observation: wrap the env in "
+                             "sb3_essgg.envs.explorer_obs.ExplorerObservation(keep_graphs=True)")
+        n_scalars = observation_space["scalars"].shape[0] if scalars else 0
         n_actions = observation_space["last_action"].n
         n_node_features = node_feature_count(node_frame)
-        dim = (action_dim + len(graphs) * 2 * graph_hidden
+        dim = (action_dim + len(graphs) * 2 * graph_hidden + n_scalars
                + (vision_dim if vision != "none" else 0))
         super().__init__(observation_space, features_dim=dim)
         self.vision = vision
         self.graphs = tuple(g for g in GRAPHS if g in graphs)  # fixed order: LSSG, then GSSG
         self.node_frame = node_frame
+        self.scalars = bool(scalars)
         self.keep_loaded_weights = bool(keep_loaded_weights)
         #: submodule name ("" = the whole extractor) → the file its weights were loaded from.
         self.loaded_from: dict[str, str] = {}
@@ -219,4 +231,6 @@ class ESSGGExtractor(BaseFeaturesExtractor):
             if self.node_frame == "egocentric":
                 graph[1] = egocentric_node_features(graph[1].float(), observations["pose"])
             parts.append(enc(*graph))
+        if self.scalars:
+            parts.append(observations["scalars"].float().reshape(batch, -1))
         return torch.cat(parts, dim=1)

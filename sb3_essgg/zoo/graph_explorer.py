@@ -49,7 +49,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
                                visibility_update: str = "every_step", lstm: bool = True,
                                with_map: bool = False, n_epochs: int = EXPLORER_PPO["n_epochs"],
                                batch_envs: int = 2, lstm_policy: str = "MultiInputLstmPolicy",
-                               graphs: tuple[str, ...] = GRAPHS) -> dict[str, Any]:
+                               graphs: tuple[str, ...] = GRAPHS,
+                               with_scalars: bool = False) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` (``--algo ppo_lstm``; ``--algo ppo`` without memory).
 
     Args:
@@ -73,12 +74,22 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         with_map: also give the policy the map explorer's egocentric memory map and scalars
             (``ExplorerObservation(keep_graphs=True)``, radius 16, view depth 6) through the
             ``MapEncoder`` beside the HGT encoders.
+        with_scalars: give the graph extractor the agent's own state without any map: the
+            ``scalars`` of ``ExplorerObservation(keep_graphs=True)`` (last move succeeded,
+            pose visited before, t / max_steps, GSSG counts, last action), appended to its
+            features (``ESSGGExtractor(scalars=True)``). The wrapper runs at radius 1 and view
+            depth 0, the least map it keeps; the extractor does not read it.
     """
+    if with_map and with_scalars:
+        raise ValueError("with_map=True already gives the policy the scalars (through the "
+                         "MapEncoder); with_scalars is for the graph-only extractor")
     memory = {"lstm_hidden_size": lstm_hidden, "n_lstm_layers": 1} if lstm else {}
     graph_kwargs = {"vision": "none", "graph_hidden": graph_hidden,
                     "graph_layers": graph_layers, "node_frame": node_frame}
     if tuple(graphs) != GRAPHS:  # only when set: the existing entries' settings stay as they are
         graph_kwargs["graphs"] = list(graphs)
+    if with_scalars:
+        graph_kwargs["scalars"] = True
     extractor: dict[str, Any] = {"features_extractor_class": ESSGGExtractor,
                                  "features_extractor_kwargs": graph_kwargs}
     wrappers: list[Any] = [{REWARD_WRAPPER: {"rho": rho, "beta": beta}}]
@@ -86,6 +97,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         extractor = {"features_extractor_class": GraphMapExtractor,
                      "features_extractor_kwargs": {"graph_kwargs": graph_kwargs}}
         wrappers.insert(0, {OBS_WRAPPER: {"radius": 16, "view_depth": 6, "keep_graphs": True}})
+    if with_scalars:
+        wrappers.insert(0, {OBS_WRAPPER: {"radius": 1, "view_depth": 0, "keep_graphs": True}})
     return {
         "policy": lstm_policy if lstm else "MultiInputPolicy",
         "n_timesteps": n_timesteps,

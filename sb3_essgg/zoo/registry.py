@@ -133,6 +133,13 @@ AGENTS: dict[str, AgentSpec] = dict([
           "Stop within 200k)",
           _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
                  n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED), deterministic=True),
+    _spec("graph_explorer_scalars", "ppo_lstm",
+          "as graph_explorer_gssg at ρ 0.01 (its 3-seed preset graph_explorer_gssg_rho01) with "
+          "the agent's own state beside the GSSG: last move succeeded, pose visited before, "
+          "t / max_steps, GSSG counts (no map)",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
+                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.01, with_scalars=True),
+          deterministic=True),
     _spec("graph_explorer_gssg_e4", "ppo_lstm",
           "as graph_explorer_ego reading the GSSG alone, with ego's own update (4 PPO epochs "
           "on 2 envs' rollouts) and the one-call LSTM replay: the GSSG alone, separated from "
