@@ -16,7 +16,9 @@ Prints Node Recall, Mean Steps and Steps-for-Score-1 (mean ± std) per scene and
 with ``--out`` writes ``metrics.json``, ``metrics.csv`` and a few top-down PNGs per setting
 (into ``<out>-2``, ``-3``, … when ``--out`` already holds files, unless ``--overwrite``).
 ``--misses`` also prints which objects were left unseen, by how many poses see them well
-(:mod:`sb3_essgg.experiments.misses`), and writes ``misses_<agent>_<rule>.csv``.
+(:mod:`sb3_essgg.experiments.misses`), and writes ``misses_<agent>_<rule>.csv``; ``--moves``
+counts the steps per kind (moves that succeed or fail, with or without a rotation, the same
+failed action repeated; :mod:`sb3_essgg.experiments.moves`) into ``moves_<agent>_<rule>.csv``.
 """
 
 from __future__ import annotations
@@ -33,6 +35,7 @@ from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.experiments.episodes import run_episodes, summarise
 from sb3_essgg.experiments.misses import MissRecorder, format_summary
+from sb3_essgg.experiments.moves import MoveLog, format_moves, move_table
 from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir, fresh_dir
 from sb3_essgg.metrics import mean_and_ci, recall_curves
 
@@ -42,6 +45,8 @@ def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mo
     """Run the episodes of one (agent, mode) setting, print its table, return its results."""
     plotted: list[Path] = []
     misses = MissRecorder() if args.misses else None
+    if args.moves:
+        env = MoveLog(env)
 
     def on_episode(e: gym.Env, record: dict) -> None:
         if plot_dir is not None and len(plotted) < args.plots:
@@ -71,6 +76,12 @@ def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mo
         if args.out is not None:
             with atomic_open(args.out / f"misses_{label}_{mode}.csv", "w", newline="") as fh:
                 table.to_csv(fh, index=False)
+    if args.moves:
+        moves = move_table(env.episodes)
+        print(f"\n{label}: steps by kind\n{format_moves(moves)}")
+        if args.out is not None:
+            with atomic_open(args.out / f"moves_{label}_{mode}.csv", "w", newline="") as fh:
+                moves.to_csv(fh)
     return result
 
 
@@ -145,6 +156,10 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--misses", action="store_true",
                         help="also report the objects left unseen at each episode's end, by "
                              "how many poses see them well (misses_<agent>_<rule>.csv)")
+    parser.add_argument("--moves", action="store_true",
+                        help="also count the steps by kind: moves that succeed or fail, with "
+                             "or without a rotation, and the same failed action repeated "
+                             "(moves_<agent>_<rule>.csv)")
     return parser
 
 
