@@ -29,6 +29,12 @@ def _play(keep_graphs: bool, actions: list[tuple[int, int]] = ACTIONS,
     return env, out
 
 
+def _batch(env: ExplorerObservation, obs: list[dict]) -> dict[str, torch.Tensor]:
+    space = env.observation_space
+    return preprocess_obs({k: torch.as_tensor(np.stack([np.asarray(o[k]) for o in obs]))
+                           for k in space.spaces}, space)
+
+
 def test_kept_graphs_sit_beside_an_unchanged_map():
     plain_env, plain = _play(False)
     both_env, both = _play(True)
@@ -46,10 +52,9 @@ def test_kept_graphs_sit_beside_an_unchanged_map():
 
 def test_graph_map_extractor_concatenates_both_branches():
     env, obs = _play(True)
-    space = env.observation_space
-    batch = preprocess_obs({k: torch.as_tensor(np.stack([np.asarray(o[k]) for o in obs]))
-                            for k in space.spaces}, space)
-    ext = GraphMapExtractor(space, graph_kwargs={"graph_hidden": 16, "node_frame": "egocentric"},
+    batch = _batch(env, obs)
+    ext = GraphMapExtractor(env.observation_space,
+                            graph_kwargs={"graph_hidden": 16, "node_frame": "egocentric"},
                             map_kwargs={"map_dim": 32, "scalar_dim": 8})
     assert ext.features_dim == (32 + 4 * 16) + (32 + 8)
     with torch.no_grad():
@@ -60,12 +65,6 @@ def test_graph_map_extractor_concatenates_both_branches():
     with pytest.raises(ValueError, match=r"keep_graphs=True"):
         GraphMapExtractor(ExplorerObservation(ESSGGEnv(scenes="FloorPlan2",
                                                        observe_rgb=False)).observation_space)
-
-
-def _batch(env: ExplorerObservation, obs: list[dict]) -> dict[str, torch.Tensor]:
-    space = env.observation_space
-    return preprocess_obs({k: torch.as_tensor(np.stack([np.asarray(o[k]) for o in obs]))
-                           for k in space.spaces}, space)
 
 
 def test_graph_extractor_appends_the_scalars_and_nothing_of_the_map():
