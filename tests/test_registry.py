@@ -195,3 +195,18 @@ def zoo_problem_line() -> str:
     from sb3_essgg.zoo.defaults import zoo_command_problem
 
     return zoo_command_problem(["--algo", "a2c", "--env", "ESSGG-v0"], ("ESSGG-v0",))
+
+
+def test_a_wrapper_override_merges_into_a_chain_of_wrappers():
+    reward = "sb3_essgg.envs.explorer_reward.RecallReward"
+    chain = agent_hyperparams("graph_explorer_scalars")["env_wrapper"]
+    block = agent_hyperparams("graph_explorer_scalars",
+                              overrides={"env_wrapper": {reward: {"rho": 0.006}}})
+    assert block["env_wrapper"][0] == chain[0]  # the observation wrapper stays
+    assert block["env_wrapper"][1] == {reward: {"rho": 0.006, "beta": 0.1}}
+    preset = ablation.load_preset("graph_explorer_scalars_rho006")
+    assert agent_hyperparams("graph_explorer_scalars",
+                             overrides=preset["overrides"]) == block
+    with pytest.raises(ValueError, match="the agent's wrappers are"):
+        agent_hyperparams("graph_explorer_scalars",
+                          overrides={"env_wrapper": {"some.Wrapper": {"x": 1}}})

@@ -235,13 +235,32 @@ def agent_spec(name: str) -> AgentSpec:
 
 
 def _merge(base: Block, overrides: Block) -> Block:
-    """``base`` with ``overrides`` applied recursively (dicts merge, other values replace)."""
+    """``base`` with ``overrides`` applied recursively (dicts merge, other values replace). A
+    dict ``env_wrapper`` override on a chain of wrappers (a list) merges into the chain's entries
+    of those classes, so ``{env_wrapper: {RecallReward: {rho: 0.006}}}`` works whether the agent
+    has one wrapper or several."""
     out = copy.deepcopy(base)
     for key, value in overrides.items():
         if isinstance(value, dict) and isinstance(out.get(key), dict):
             out[key] = _merge(out[key], value)
+        elif key == "env_wrapper" and isinstance(value, dict) and isinstance(out.get(key), list):
+            out[key] = _merge_wrappers(out[key], value)
         else:
             out[key] = copy.deepcopy(value)
+    return out
+
+
+def _merge_wrappers(chain: list[Any], overrides: Block) -> list[Any]:
+    """The wrapper ``chain`` (entries ``"Class"`` or ``{"Class": kwargs}``) with each class of
+    ``overrides`` merged into its entry; ValueError naming a class the chain does not hold."""
+    names = [entry if isinstance(entry, str) else next(iter(entry)) for entry in chain]
+    out = list(chain)
+    for name, kwargs in overrides.items():
+        if name not in names:
+            raise ValueError(f"env_wrapper override {name!r}: the agent's wrappers are {names}")
+        i = names.index(name)
+        own = {} if isinstance(chain[i], str) else chain[i][name] or {}
+        out[i] = {name: _merge(own, kwargs) if isinstance(kwargs, dict) else kwargs}
     return out
 
 
