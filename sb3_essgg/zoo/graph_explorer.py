@@ -120,7 +120,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
 
 
 def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None,
-                          n_timesteps: int = 200_000, n_envs: int = 8) -> dict[str, Any]:
+                          n_timesteps: int = 200_000, n_envs: int = 8,
+                          graphs: tuple[str, ...] = GRAPHS) -> dict[str, Any]:
     """The thesis A2C agent (:func:`~sb3_essgg.zoo.thesis.thesis_hyperparams`: RecurrentA2C,
     sequence policy, Table 2 / Table 8 values, graph-only) at the graph explorers' sizes
     (:data:`SMALL`: HGT 64 × 1 layer, one core layer of 128, trunk and heads 128) and ``n_envs``
@@ -131,6 +132,8 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
         rho: None keeps the thesis reward (eq. 17–19, Table 2 ρ); a number trains on the
             recall reward with that ρ instead.
         n_timesteps / n_envs: training length and envs (the thesis: 266k, 1).
+        graphs: the scene graphs the HGT encoders read, as in
+            :func:`graph_explorer_hyperparams` (the thesis: both).
     """
     block = copy.deepcopy(thesis_hyperparams("recurrent_a2c", sequence_model, vision="none"))
     width = SMALL["width"]
@@ -138,6 +141,8 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
                                   trunk_arch=[width], net_arch={"pi": [width], "vf": [width]})
     block["policy_kwargs"]["features_extractor_kwargs"].update(
         graph_hidden=SMALL["graph_hidden"], graph_layers=SMALL["graph_layers"])
+    if tuple(graphs) != GRAPHS:
+        block["policy_kwargs"]["features_extractor_kwargs"]["graphs"] = list(graphs)
     block.update(n_timesteps=n_timesteps, n_envs=n_envs)
     if rho is not None:
         block["env_wrapper"] = {REWARD_WRAPPER: {"rho": rho, "beta": 0.1}}

@@ -154,20 +154,34 @@ AGENTS: dict[str, AgentSpec] = dict([
           "beside the HGT encoders)",
           _graph(graph_explorer_hyperparams, node_frame="egocentric", with_map=True),
           deterministic=True),
-    # -- the rungs from the thesis agent to a graph explorer (preset graph_ablation)
+    # -- the rungs from the thesis agent to the graph explorer (preset graph_ablation)
     _spec("graph_a2c_lstm_small", "recurrent_a2c",
           "thesis A2C-LSTM (thesis reward ρ 0.014) at the graph explorers' sizes (HGT 64, LSTM "
           "128), 8 envs, 200k steps", _graph(graph_a2c_hyperparams, sequence_model="lstm")),
     _spec("graph_a2c_lstm_recall", "recurrent_a2c",
-          "as graph_a2c_lstm_small on the recall reward ρ 0.003",
-          _graph(graph_a2c_hyperparams, sequence_model="lstm", rho=0.003)),
+          "as graph_a2c_lstm_small on the recall reward ρ 0.01",
+          _graph(graph_a2c_hyperparams, sequence_model="lstm", rho=0.01)),
     _spec("graph_a2c_transformer_recall", "recurrent_a2c",
           "as graph_a2c_lstm_recall with the causal Transformer (1 layer, d 128, 4 heads)",
-          _graph(graph_a2c_hyperparams, sequence_model="transformer", rho=0.003)),
+          _graph(graph_a2c_hyperparams, sequence_model="transformer", rho=0.01)),
+    _spec("graph_a2c_lstm_gssg", "recurrent_a2c",
+          "as graph_a2c_lstm_recall reading the GSSG alone (one HGT encoder)",
+          _graph(graph_a2c_hyperparams, sequence_model="lstm", rho=0.01, graphs=("gssg",))),
+    _spec("graph_ppo_gssg_world", "ppo_lstm",
+          "as graph_a2c_lstm_gssg trained by RecurrentPPO with graph_explorer_gssg's update "
+          "(2 epochs, one env's rollout per minibatch), world-frame node features",
+          _graph(graph_explorer_hyperparams, node_frame="world", graphs=("gssg",), n_epochs=2,
+                 batch_envs=1, lstm_policy=SEGMENTED, rho=0.01), deterministic=True),
+    _spec("graph_ppo_gssg_ego", "ppo_lstm",
+          "as graph_ppo_gssg_world with egocentric node features: graph_explorer_gssg at "
+          "ρ 0.01 under its own name",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
+                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.01), deterministic=True),
     _spec("graph_ppo_ego_nomem", "ppo",
-          "as graph_explorer_ego without memory (SB3 PPO, feed-forward policy)",
-          _graph(graph_explorer_hyperparams, node_frame="egocentric", lstm=False),
-          deterministic=True),
+          "as graph_ppo_gssg_ego without memory (SB3 PPO, feed-forward policy: the GSSG is "
+          "its only memory)",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
+                 n_epochs=2, batch_envs=1, rho=0.01, lstm=False), deterministic=True),
     # -- the explorers; the selected agent of each benchmark first
     _spec("explorer_thesis", "ppo",
           "selected, thesis setting (every_step, 40-step cap): ρ 0.003, 400k steps",
