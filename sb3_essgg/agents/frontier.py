@@ -65,17 +65,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from sb3_essgg.agents.random_walk import batch_state
-from sb3_essgg.envs.motion import AHEAD, MOVE_OFFSET, ROTATE_DELTA
+from sb3_essgg.envs.motion import AHEAD, MOVE_OFFSET, ROTATE_DELTA, heading_of, move_target
 
 GRID = 0.25  # m per cell
 ALPHA, SEEN = 0.9, 0.8  # eq. 15 weight and the "seen" threshold
 _MAP = 192  # coverage map side in cells (48 m), centred on the episode's first cell
 _STEP_ACTIONS = [(m, r) for m in range(5) for r in range(3) if (m, r) != (0, 0)]
 _MAX_NODES = 128
-
-
-def _heading_of(sin: float, cos: float) -> int:
-    return int(round(np.arctan2(sin, cos) / (np.pi / 2))) % 4
 
 
 def _logistic(x: np.ndarray) -> np.ndarray:
@@ -190,7 +186,7 @@ class FrontierExplorerAgent:
     # -- one env ----------------------------------------------------------------------------------
     def _act(self, i: int, obs: dict[str, np.ndarray]) -> np.ndarray:
         x, z, s, c = (float(v) for v in obs["pose"])
-        cell, heading = (int(round(x / GRID)), int(round(z / GRID))), _heading_of(s, c)
+        cell, heading = (int(round(x / GRID)), int(round(z / GRID))), heading_of(s, c)
         mem = self._memories[i]
         if mem is None:
             mem = self._memories[i] = _Memory(origin=cell)
@@ -207,8 +203,7 @@ class FrontierExplorerAgent:
         """Fold the new observation into the memory: motion outcome, coverage, objects."""
         if mem.prev is not None and mem.prev[2]:
             pcell, ph, move = mem.prev
-            dx, dz = AHEAD[(ph + MOVE_OFFSET[move]) % 4]
-            target = (pcell[0] + dx, pcell[1] + dz)
+            target = move_target(pcell, ph, move)
             unknown = target not in mem.visited and target not in mem.blocked
             mem.unknown_tries += unknown
             if cell == pcell:

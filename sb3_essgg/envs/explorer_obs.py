@@ -45,7 +45,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sb3_essgg.envs.motion import AHEAD, MOVE_OFFSET
+from sb3_essgg.envs.motion import AHEAD, heading_of, move_target
 
 MAP_CHANNELS = ("visited", "looked_ahead", "looked_right", "looked_back", "looked_left",
                 "blocked", "in_view", "seen_objects", "underseen_objects")
@@ -72,11 +72,6 @@ def _check_cells(name: str, value: Any, low: int, high: int, why: str) -> int:
         raise ValueError(f"{name}={value!r}: expected a whole number of cells in "
                          f"[{low}, {high}] ({why})")
     return int(value)
-
-
-def _heading_of(pose: np.ndarray) -> int:
-    """Heading index 0–3 from ``pose = (x, z, sin, cos)`` (0° looks along +z)."""
-    return int(np.round(np.degrees(np.arctan2(pose[2], pose[3])) / 90.0)) % 4
 
 
 def _ego_offsets(radius: int) -> np.ndarray:
@@ -206,8 +201,7 @@ class ExplorerObservation(gym.ObservationWrapper):
         if self._prev is not None and self._pending_action is not None and not self._move_ok:
             (pcell, pheading), move = self._prev, int(self._pending_action[0])
             if move:
-                dx, dz = AHEAD[(pheading + MOVE_OFFSET[move]) % 4]
-                bx, bz = self._index(np.array((pcell[0] + dx, pcell[1] + dz)))
+                bx, bz = self._index(np.array(move_target(pcell, pheading, move)))
                 if self._in_memory(bx, bz):
                     self._mem[5, bx, bz] = 1.0
         self._mem[0, ix, iz] = 1.0
@@ -242,7 +236,7 @@ class ExplorerObservation(gym.ObservationWrapper):
 
     def observation(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         pose = np.asarray(obs["pose"])
-        cell, heading = self._cell(pose), _heading_of(pose)
+        cell, heading = self._cell(pose), heading_of(pose[2], pose[3])
         self._record(cell, heading)
         seen, under, vis = self._object_layers(obs)
         ix, iz = self._index(np.array(cell))

@@ -41,6 +41,18 @@ def decode_action(flat: int) -> tuple[int, int]:
     return divmod(int(flat), len(ROTATIONS))
 
 
+def heading_of(sin: float, cos: float) -> int:
+    """Heading index 0–3 of an observed pose's sin and cos (0 looks along +z, 1 along +x)."""
+    return int(round(math.degrees(math.atan2(float(sin), float(cos))) / 90.0)) % N_HEADINGS
+
+
+def move_target(cell: tuple[int, int], heading: int, move: int) -> tuple[int, int]:
+    """The cell ``move`` (1 MoveAhead … 4 MoveRight) tries to enter from ``cell`` facing
+    ``heading``, reached or not (the move is applied before the rotation of its action)."""
+    dx, dz = AHEAD[(heading + MOVE_OFFSET[move]) % N_HEADINGS]
+    return cell[0] + dx, cell[1] + dz
+
+
 def next_pose(scene: Scene, cell: tuple[int, int], heading: int, move: int, rotate: int
               ) -> tuple[tuple[int, int], int, bool]:
     """Apply ``move`` (0 Pass … 4 MoveRight, 0.25 m relative to the heading; left/right strafe),
@@ -51,8 +63,7 @@ def next_pose(scene: Scene, cell: tuple[int, int], heading: int, move: int, rota
     """
     ok = True
     if move:
-        dx, dz = AHEAD[(heading + MOVE_OFFSET[move]) % N_HEADINGS]
-        target = (cell[0] + dx, cell[1] + dz)
+        target = move_target(cell, heading, move)
         ok = scene.position_index_of_cell(target) >= 0
         if ok:
             cell = target

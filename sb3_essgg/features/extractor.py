@@ -13,6 +13,9 @@ Per step, from the ``ESSGG-v0`` Dict observation (as preprocessed by SB3: Boxes 
   applied to SB3's one-hot encoding (a bias-free linear layer on a one-hot *is* an embedding);
 * LSSG and GSSG — two :class:`GraphEncoder` with separate weights → 2·``graph_hidden`` each
   (``graphs=("gssg",)``: the GSSG alone, one encoder, half the graph work);
+* optionally the place graph (``"places"`` in ``graphs``: the cells the agent stood on or
+  failed to enter, :class:`~sb3_essgg.envs.place_graph.PlaceGraph`) through a third encoder
+  of its own node and relation types → 2·``graph_hidden``;
 * optionally (``scalars=True``) the agent's own state beside them: the ``scalars`` vector of
   :class:`~sb3_essgg.envs.explorer_obs.ExplorerObservation` (K = 22: t / max_steps, GSSG
   counts, whether the last move succeeded, whether the pose was visited before, the last
@@ -33,12 +36,15 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from torch import nn
 
 from sb3_essgg.envs.observation import GRAPH_KEYS
+from sb3_essgg.envs.place_graph import PLACE_RELATIONS, PLACE_TYPES
+from sb3_essgg.envs.place_graph import PREFIX as PLACES
 from sb3_essgg.features.encoder_file import load_pretrained_encoder
 from sb3_essgg.features.graph_encoder import GraphEncoder
 from sb3_essgg.features.node_frame import egocentric_node_features, node_feature_count
 
 VISION_MODES = ("finetune", "frozen", "cached", "none")
-GRAPHS = ("lssg", "gssg")  # the scene graphs an extractor can encode, in its output order
+GRAPHS = ("lssg", "gssg")  # the scene graphs (the thesis's two), in the output order
+ALL_GRAPHS = (*GRAPHS, PLACES)  # with the agent's place graph (envs/place_graph.py)
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
 IMAGENET_STD = (0.229, 0.224, 0.225)
 RESNET18_FILE = "resnet18-f37072fd.pth"  # torchvision's ImageNet weights, in the torch cache
@@ -120,9 +126,11 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         on in the world frame, off in the egocentric one, whose node features change with
         every move: its update minibatches hold no equal nodes to share, and finding none cost
         10–25 % of a ``graph_explorer_ego`` minibatch (0.24–0.33 → 0.23 s, same outputs).
-    :param graphs: the scene graphs encoded, each by its own encoder, in the order LSSG, GSSG:
-        both (thesis), or ``("gssg",)`` / ``("lssg",)`` for one alone — the other's
-        observation keys are then not read, and ``features_dim`` has 2·``graph_hidden`` less.
+    :param graphs: the graphs encoded, each by its own encoder, in the order LSSG, GSSG,
+        places: both scene graphs (thesis), or ``("gssg",)`` / ``("lssg",)`` for one alone —
+        the other's observation keys are then not read, and ``features_dim`` has
+        2·``graph_hidden`` less; ``"places"`` adds the place graph of an env in
+        :class:`~sb3_essgg.envs.place_graph.PlaceGraph` (2·``graph_hidden`` more).
     :param scalars: also append the observation's ``scalars`` (B, K) unchanged (no map: a
         ``map`` key is not read), for an env in ``ExplorerObservation(keep_graphs=True)``;
         ``features_dim`` grows by K.
@@ -138,9 +146,12 @@ class ESSGGExtractor(BaseFeaturesExtractor):
         if vision not in VISION_MODES:
             raise ValueError(f"vision={vision!r}: expected one of {VISION_MODES}")
         graphs = tuple(graphs)
-        if not graphs or len(set(graphs)) != len(graphs) or not set(graphs) <= set(GRAPHS):
-            raise ValueError(f"graphs={graphs!r}: expected a non-empty subset of {GRAPHS} "
+        if not graphs or len(set(graphs)) != len(graphs) or not set(graphs) <= set(ALL_GRAPHS):
+            raise ValueError(f"graphs={graphs!r}: expected a non-empty subset of {ALL_GRAPHS} "
                              "without repeats")
+        if PLACES in graphs and f"{PLACES}_node_types" not in observation_space.spaces:
+            raise ValueError(f"graphs={graphs!r} needs the {PLACES!r} graph's observation keys: "
+                             "wrap the env in sb3_essgg.envs.place_graph.PlaceGraph")
         needs = "rgb_features" if vision == "cached" else "rgb"
         if vision != "none" and needs not in observation_space.spaces:
             hint = ("wrap the env in sb3_essgg.features.vision_cache.CachedVisionWrapper"
@@ -157,7 +168,7 @@ class ESSGGExtractor(BaseFeaturesExtractor):
                + (vision_dim if vision != "none" else 0))
         super().__init__(observation_space, features_dim=dim)
         self.vision = vision
-        self.graphs = tuple(g for g in GRAPHS if g in graphs)  # fixed order: LSSG, then GSSG
+        self.graphs = tuple(g for g in ALL_GRAPHS if g in graphs)  # fixed order: LSSG, GSSG, places
         self.node_frame = node_frame
         self.scalars = bool(scalars)
         self.keep_loaded_weights = bool(keep_loaded_weights)
@@ -186,6 +197,11 @@ class ESSGGExtractor(BaseFeaturesExtractor):
             self.gssg = GraphEncoder(graph_hidden, graph_heads, graph_layers,
                                      node_features=n_node_features, dedupe=dedupe,
                                      reuse_graphs=acting_memo, reuse_states=acting_memo)
+        if PLACES in self.graphs:
+            self.places = GraphEncoder(graph_hidden, graph_heads, graph_layers,
+                                       n_types=len(PLACE_TYPES), n_relations=len(PLACE_RELATIONS),
+                                       node_features=n_node_features, dedupe=dedupe,
+                                       reuse_graphs=acting_memo)
         self.pretrained_encoder = pretrained_encoder
         if pretrained_encoder is not None:  # imitation warm start (thesis 6.4.2)
             load_pretrained_encoder(self, pretrained_encoder, dict(

@@ -27,7 +27,7 @@ import copy
 from typing import Any
 
 from sb3_essgg.features import ESSGGExtractor
-from sb3_essgg.features.extractor import GRAPHS
+from sb3_essgg.features.extractor import GRAPHS, PLACES
 from sb3_essgg.features.graph_map import GraphMapExtractor
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS, SB3_CALLBACKS, env_kwargs
 from sb3_essgg.zoo.explorer import EXPLORER_PPO, OBS_WRAPPER, REWARD_WRAPPER
@@ -37,6 +37,8 @@ from sb3_essgg.zoo.thesis import thesis_hyperparams
 SMALL = {"graph_hidden": 64, "graph_layers": 1, "width": 128}
 #: RecurrentPPO's LSTM policy with a one-call training replay (same outputs).
 SEGMENTED = "sb3_essgg.policies.recurrent_ppo.SegmentedLstmPolicy"
+#: The wrapper that adds the place graph (no arguments).
+PLACE_WRAPPER = "sb3_essgg.envs.place_graph.PlaceGraph"
 
 
 def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.003,
@@ -50,7 +52,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
                                with_map: bool = False, n_epochs: int = EXPLORER_PPO["n_epochs"],
                                batch_envs: int = 2, lstm_policy: str = "MultiInputLstmPolicy",
                                graphs: tuple[str, ...] = GRAPHS,
-                               with_scalars: bool = False) -> dict[str, Any]:
+                               with_scalars: bool = False,
+                               places: bool = False) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` (``--algo ppo_lstm``; ``--algo ppo`` without memory).
 
     Args:
@@ -79,6 +82,9 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
             pose visited before, t / max_steps, GSSG counts, last action), appended to its
             features (``ESSGGExtractor(scalars=True)``). The wrapper runs at radius 1 and view
             depth 0, the least map it keeps; the extractor does not read it.
+        places: also encode the agent's place graph (the cells it stood on or failed to
+            enter, :class:`~sb3_essgg.envs.place_graph.PlaceGraph`, the innermost wrapper)
+            with a third HGT encoder: where it has been, in graph form.
     """
     if with_map and with_scalars:
         raise ValueError("with_map=True already gives the policy the scalars (through the "
@@ -86,7 +92,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
     memory = {"lstm_hidden_size": lstm_hidden, "n_lstm_layers": 1} if lstm else {}
     graph_kwargs = {"vision": "none", "graph_hidden": graph_hidden,
                     "graph_layers": graph_layers, "node_frame": node_frame}
-    if tuple(graphs) != GRAPHS:  # only when set: the existing entries' settings stay as they are
+    graphs = (*graphs, PLACES) if places else tuple(graphs)
+    if graphs != GRAPHS:  # only when set: the existing entries' settings stay as they are
         graph_kwargs["graphs"] = list(graphs)
     if with_scalars:
         graph_kwargs["scalars"] = True
@@ -99,6 +106,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         wrappers.insert(0, {OBS_WRAPPER: {"radius": 16, "view_depth": 6, "keep_graphs": True}})
     if with_scalars:
         wrappers.insert(0, {OBS_WRAPPER: {"radius": 1, "view_depth": 0, "keep_graphs": True}})
+    if places:
+        wrappers.insert(0, PLACE_WRAPPER)
     return {
         "policy": lstm_policy if lstm else "MultiInputPolicy",
         "n_timesteps": n_timesteps,

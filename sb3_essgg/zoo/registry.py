@@ -140,6 +140,12 @@ AGENTS: dict[str, AgentSpec] = dict([
           _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
                  n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.01, with_scalars=True),
           deterministic=True),
+    _spec("graph_explorer_places", "ppo_lstm",
+          "as graph_explorer_scalars at ρ 0.006 with a third HGT encoder over the agent's "
+          "place graph (cells stood on or failed to enter, walked and blocked edges)",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
+                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.006, with_scalars=True,
+                 places=True), deterministic=True),
     _spec("graph_explorer_gssg_e4", "ppo_lstm",
           "as graph_explorer_ego reading the GSSG alone, with ego's own update (4 PPO epochs "
           "on 2 envs' rollouts) and the one-call LSTM replay: the GSSG alone, separated from "
