@@ -5,6 +5,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from poses import blocked_ahead
 
 import sb3_essgg  # noqa: F401
 from sb3_essgg.envs.explorer_obs import (
@@ -14,7 +15,6 @@ from sb3_essgg.envs.explorer_obs import (
     ExplorerObservation,
 )
 from sb3_essgg.envs.explorer_reward import RecallReward
-from sb3_essgg.envs.motion import AHEAD
 
 R = 5
 CH = {name: i for i, name in enumerate(MAP_CHANNELS)}
@@ -64,17 +64,8 @@ def test_hand_checked_short_episode():
 
 def test_failed_move_marks_blocked_cell_ahead():
     env = make()
-    scene = env.unwrapped.scene
-    # A pose whose cell ahead is not reachable (found with the scene's data; the wrapper only
-    # sees that the move failed).
-    for x, z in scene.grid_xz:
-        c = scene.cell(x, z)
-        k = next((k for k in range(4)
-                  if scene.position_index_of_cell((c[0] + AHEAD[k][0], c[1] + AHEAD[k][1])) < 0),
-                 None)
-        if k is not None:
-            break
-    obs, _ = env.reset(options={"pose": (float(x), float(z), 90 * k)})
+    x, z, k, c = blocked_ahead(env.unwrapped.scene)
+    obs, _ = env.reset(options={"pose": (x, z, 90 * k)})
     obs, _, _, _, info = env.step(np.array([1, 0]))
     assert not info["move_success"]
     m = obs["map"]

@@ -6,6 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from poses import blocked_ahead
 from stable_baselines3.common.preprocessing import preprocess_obs
 
 import sb3_essgg  # noqa: F401
@@ -57,15 +58,8 @@ def test_hand_checked_walk_turn_and_return():
 
 def test_failed_move_adds_the_blocked_cell_once():
     env = make()
-    scene = env.unwrapped.scene
-    for x, z in scene.grid_xz:  # a pose whose cell ahead is not reachable
-        c = scene.cell(x, z)
-        k = next((k for k in range(4)
-                  if scene.position_index_of_cell((c[0] + AHEAD[k][0], c[1] + AHEAD[k][1])) < 0),
-                 None)
-        if k is not None:
-            break
-    obs, _ = env.reset(options={"pose": (float(x), float(z), 90 * k)})
+    x, z, k, c = blocked_ahead(env.unwrapped.scene)
+    obs, _ = env.reset(options={"pose": (x, z, 90 * k)})
     for _ in range(2):  # the same failed move twice: one node, one edge
         obs, _, _, _, info = env.step(np.array([1, 0]))
         assert not info["move_success"]
