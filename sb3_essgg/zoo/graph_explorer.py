@@ -130,7 +130,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
 
 def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None,
                           n_timesteps: int = 200_000, n_envs: int = 8,
-                          graphs: tuple[str, ...] = GRAPHS) -> dict[str, Any]:
+                          graphs: tuple[str, ...] = GRAPHS, ent_coef: float | None = None,
+                          normalize_advantage: bool = False) -> dict[str, Any]:
     """The thesis A2C agent (:func:`~sb3_essgg.zoo.thesis.thesis_hyperparams`: RecurrentA2C,
     sequence policy, Table 2 / Table 8 values, graph-only) at the graph explorers' sizes
     (:data:`SMALL`: HGT 64 × 1 layer, one core layer of 128, trunk and heads 128) and ``n_envs``
@@ -143,6 +144,8 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
         n_timesteps / n_envs: training length and envs (the thesis: 266k, 1).
         graphs: the scene graphs the HGT encoders read, as in
             :func:`graph_explorer_hyperparams` (the thesis: both).
+        ent_coef / normalize_advantage: None keeps the thesis's β_ent (0.03); advantages
+            normalised per update as PPO does (the thesis: not).
     """
     block = copy.deepcopy(thesis_hyperparams("recurrent_a2c", sequence_model, vision="none"))
     width = SMALL["width"]
@@ -153,6 +156,10 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
     if tuple(graphs) != GRAPHS:
         block["policy_kwargs"]["features_extractor_kwargs"]["graphs"] = list(graphs)
     block.update(n_timesteps=n_timesteps, n_envs=n_envs)
+    if ent_coef is not None:
+        block["ent_coef"] = ent_coef
+    if normalize_advantage:
+        block["normalize_advantage"] = True
     if rho is not None:
         block["env_wrapper"] = {REWARD_WRAPPER: {"rho": rho, "beta": 0.1}}
     return block

@@ -173,8 +173,13 @@ AGENTS: dict[str, AgentSpec] = dict([
     _spec("graph_a2c_lstm_gssg", "recurrent_a2c",
           "as graph_a2c_lstm_recall reading the GSSG alone (one HGT encoder)",
           _graph(graph_a2c_hyperparams, sequence_model="lstm", rho=0.01, graphs=("gssg",))),
+    _spec("graph_a2c_lstm_gssg_coefs", "recurrent_a2c",
+          "as graph_a2c_lstm_gssg with PPO's entropy coefficient 0.01 (thesis 0.03) and "
+          "normalised advantages",
+          _graph(graph_a2c_hyperparams, sequence_model="lstm", rho=0.01, graphs=("gssg",),
+                 ent_coef=0.01, normalize_advantage=True)),
     _spec("graph_ppo_gssg_world", "ppo_lstm",
-          "as graph_a2c_lstm_gssg trained by RecurrentPPO with graph_explorer_gssg's update "
+          "as graph_a2c_lstm_gssg_coefs trained by RecurrentPPO with graph_explorer_gssg's update "
           "(2 epochs, one env's rollout per minibatch), world-frame node features",
           _graph(graph_explorer_hyperparams, node_frame="world", graphs=("gssg",), n_epochs=2,
                  batch_envs=1, lstm_policy=SEGMENTED, rho=0.01), deterministic=True),

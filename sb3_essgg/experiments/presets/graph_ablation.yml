@@ -3,6 +3,7 @@
 #   graph_a2c_lstm_recall         + the recall reward rho 0.01                 (reward)
 #   graph_a2c_transformer_recall    the same with the causal Transformer      (LSTM vs Transformer)
 #   graph_a2c_lstm_gssg           + the GSSG alone (one HGT encoder)           (graphs)
+#   graph_a2c_lstm_gssg_coefs     + PPO's entropy coefficient 0.01, normalised advantages
 #   graph_ppo_gssg_world          + RecurrentPPO instead of A2C                (algorithm)
 #   graph_ppo_gssg_ego            + egocentric node features                   (node features)
 #   graph_ppo_ego_nomem             the same without the LSTM                  (memory)
@@ -13,10 +14,10 @@
 # a run on one thread). Stochastic actions in evaluation for all rungs (the thesis's protocol;
 # the A2C rungs' policies stay near uniform, where the most likely action would repeat one
 # move), 100 episodes per split beside the equal-length walk and frontier.
-description: graph agent ablation, 8 rungs x 3 seeds x 200k, stochastic evaluation
+description: graph agent ablation, 9 rungs x 3 seeds x 200k, stochastic evaluation
 agents: [graph_a2c_lstm_small, graph_a2c_lstm_recall, graph_a2c_transformer_recall,
-         graph_a2c_lstm_gssg, graph_ppo_gssg_world, graph_ppo_gssg_ego, graph_ppo_ego_nomem,
-         graph_explorer_scalars]
+         graph_a2c_lstm_gssg, graph_a2c_lstm_gssg_coefs, graph_ppo_gssg_world,
+         graph_ppo_gssg_ego, graph_ppo_ego_nomem, graph_explorer_scalars]
 seeds: [0, 1, 2]
 timesteps: 200000
 visibility_update: [every_step]
