@@ -160,6 +160,13 @@ AGENTS: dict[str, AgentSpec] = dict([
           "beside the HGT encoders)",
           _graph(graph_explorer_hyperparams, node_frame="egocentric", with_map=True),
           deterministic=True),
+    _spec("graph_map_explorer_fast", "ppo_lstm",
+          "as graph_explorer_scalars at ρ 0.006 with the map explorer's memory map in place of "
+          "the scalars (map CNN beside the GSSG encoder): graph_map_explorer on the fast GSSG "
+          "update (not run yet)",
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
+                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.006, with_map=True),
+          deterministic=True),
     # -- the rungs from the thesis agent to the graph explorer (preset graph_ablation)
     _spec("graph_a2c_lstm_small", "recurrent_a2c",
           "thesis A2C-LSTM (thesis reward ρ 0.014) at the graph explorers' sizes (HGT 64, LSTM "
