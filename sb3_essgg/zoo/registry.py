@@ -163,7 +163,7 @@ AGENTS: dict[str, AgentSpec] = dict([
     _spec("graph_map_explorer_fast", "ppo_lstm",
           "as graph_explorer_scalars at ρ 0.006 with the map explorer's memory map in place of "
           "the scalars (map CNN beside the GSSG encoder): graph_map_explorer on the fast GSSG "
-          "update (not run yet)",
+          "update",
           _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
                  n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.006, with_map=True),
           deterministic=True),
