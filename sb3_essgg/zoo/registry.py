@@ -88,6 +88,9 @@ def _spec(name: str, algo: str, summary: str, block: Callable[[str], Block],
 
 
 STRICT = {"visibility_update": "once_per_position"}
+#: graph_explorer_gssg's reading and update: the GSSG alone, 2 PPO epochs on one env's rollout
+#: per minibatch, the one-call LSTM replay (the fast GSSG agents and the PPO ablation rungs).
+GSSG_FAST = {"graphs": ("gssg",), "n_epochs": 2, "batch_envs": 1, "lstm_policy": SEGMENTED}
 #: The DAgger phase of the ``*_dagger`` explorers (imitation/dagger.py): 40k expert-labelled
 #: env steps in 4 rounds (β 1, 0.5, 0.25, 0.125), 8 cloning epochs a round, then the cloning
 #: term decaying over 100k PPO steps.
@@ -131,20 +134,20 @@ AGENTS: dict[str, AgentSpec] = dict([
           "one env's rollout per minibatch (the same 16 gradient steps per update) and the "
           "one-call LSTM replay: about 0.4 of the map explorer's speed (seed 0 did not learn "
           "Stop within 200k)",
-          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
-                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED), deterministic=True),
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", **GSSG_FAST),
+          deterministic=True),
     _spec("graph_explorer_scalars", "ppo_lstm",
           "as graph_explorer_gssg at ρ 0.01 (its 3-seed preset graph_explorer_gssg_rho01) with "
           "the agent's own state beside the GSSG: last move succeeded, pose visited before, "
           "t / max_steps, GSSG counts (no map)",
-          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
-                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.01, with_scalars=True),
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", **GSSG_FAST, rho=0.01,
+                 with_scalars=True),
           deterministic=True),
     _spec("graph_explorer_places", "ppo_lstm",
           "as graph_explorer_scalars at ρ 0.006 with a third HGT encoder over the agent's "
           "place graph (cells stood on or failed to enter, walked and blocked edges)",
-          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
-                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.006, with_scalars=True,
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", **GSSG_FAST, rho=0.006,
+                 with_scalars=True,
                  places=True), deterministic=True),
     _spec("graph_explorer_gssg_e4", "ppo_lstm",
           "as graph_explorer_ego reading the GSSG alone, with ego's own update (4 PPO epochs "
@@ -164,8 +167,8 @@ AGENTS: dict[str, AgentSpec] = dict([
           "as graph_explorer_scalars at ρ 0.006 with the map explorer's memory map in place of "
           "the scalars (map CNN beside the GSSG encoder): graph_map_explorer on the fast GSSG "
           "update",
-          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
-                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.006, with_map=True),
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", **GSSG_FAST, rho=0.006,
+                 with_map=True),
           deterministic=True),
     # -- the rungs from the thesis agent to the graph explorer (preset graph_ablation)
     _spec("graph_a2c_lstm_small", "recurrent_a2c",
@@ -188,13 +191,13 @@ AGENTS: dict[str, AgentSpec] = dict([
     _spec("graph_ppo_gssg_world", "ppo_lstm",
           "as graph_a2c_lstm_gssg_coefs trained by RecurrentPPO with graph_explorer_gssg's update "
           "(2 epochs, one env's rollout per minibatch), world-frame node features",
-          _graph(graph_explorer_hyperparams, node_frame="world", graphs=("gssg",), n_epochs=2,
-                 batch_envs=1, lstm_policy=SEGMENTED, rho=0.01), deterministic=True),
+          _graph(graph_explorer_hyperparams, node_frame="world", **GSSG_FAST, rho=0.01),
+          deterministic=True),
     _spec("graph_ppo_gssg_ego", "ppo_lstm",
           "as graph_ppo_gssg_world with egocentric node features: graph_explorer_gssg at "
           "ρ 0.01 under its own name",
-          _graph(graph_explorer_hyperparams, node_frame="egocentric", graphs=("gssg",),
-                 n_epochs=2, batch_envs=1, lstm_policy=SEGMENTED, rho=0.01), deterministic=True),
+          _graph(graph_explorer_hyperparams, node_frame="egocentric", **GSSG_FAST, rho=0.01),
+          deterministic=True),
     _spec("graph_ppo_ego_nomem", "ppo",
           "as graph_ppo_gssg_ego without memory (SB3 PPO, feed-forward policy: the GSSG is "
           "its only memory)",
