@@ -131,7 +131,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
 def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None,
                           n_timesteps: int = 200_000, n_envs: int = 8,
                           graphs: tuple[str, ...] = GRAPHS, ent_coef: float | None = None,
-                          normalize_advantage: bool = False) -> dict[str, Any]:
+                          normalize_advantage: bool = False,
+                          node_frame: str | None = None) -> dict[str, Any]:
     """The thesis A2C agent (:func:`~sb3_essgg.zoo.thesis.thesis_hyperparams`: RecurrentA2C,
     sequence policy, Table 2 / Table 8 values, graph-only) at the graph explorers' sizes
     (:data:`SMALL`: HGT 64 × 1 layer, one core layer of 128, trunk and heads 128) and ``n_envs``
@@ -146,6 +147,8 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
             :func:`graph_explorer_hyperparams` (the thesis: both).
         ent_coef / normalize_advantage: None keeps the thesis's β_ent (0.03); advantages
             normalised per update as PPO does (the thesis: not).
+        node_frame: None keeps the extractor's default (the thesis's world frame);
+            ``"egocentric"`` as in :func:`graph_explorer_hyperparams`.
     """
     block = copy.deepcopy(thesis_hyperparams("recurrent_a2c", sequence_model, vision="none"))
     width = SMALL["width"]
@@ -155,6 +158,8 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
         graph_hidden=SMALL["graph_hidden"], graph_layers=SMALL["graph_layers"])
     if tuple(graphs) != GRAPHS:
         block["policy_kwargs"]["features_extractor_kwargs"]["graphs"] = list(graphs)
+    if node_frame is not None:  # only when set: the existing entries' settings stay as they are
+        block["policy_kwargs"]["features_extractor_kwargs"]["node_frame"] = node_frame
     block.update(n_timesteps=n_timesteps, n_envs=n_envs)
     if ent_coef is not None:
         block["ent_coef"] = ent_coef

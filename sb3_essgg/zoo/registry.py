@@ -188,6 +188,10 @@ AGENTS: dict[str, AgentSpec] = dict([
           "normalised advantages",
           _graph(graph_a2c_hyperparams, sequence_model="lstm", rho=0.01, graphs=("gssg",),
                  ent_coef=0.01, normalize_advantage=True)),
+    _spec("graph_a2c_gssg_ego", "recurrent_a2c",
+          "as graph_a2c_lstm_gssg_coefs with egocentric node features: the node frame under A2C",
+          _graph(graph_a2c_hyperparams, sequence_model="lstm", rho=0.01, graphs=("gssg",),
+                 ent_coef=0.01, normalize_advantage=True, node_frame="egocentric")),
     _spec("graph_ppo_gssg_world", "ppo_lstm",
           "as graph_a2c_lstm_gssg_coefs trained by RecurrentPPO with graph_explorer_gssg's update "
           "(2 epochs, one env's rollout per minibatch), world-frame node features",
