@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import os
 import runpy
 import subprocess
@@ -12,7 +13,9 @@ from pathlib import Path
 import pytest
 
 from sb3_essgg import ENV_ID
+from sb3_essgg.envs.essgg_env import ESSGGEnv
 from sb3_essgg.experiments import ablation
+from sb3_essgg.features.extractor import ESSGGExtractor
 from sb3_essgg.zoo import cli
 from sb3_essgg.zoo.registry import (
     AGENTS,
@@ -210,3 +213,20 @@ def test_a_wrapper_override_merges_into_a_chain_of_wrappers():
     with pytest.raises(ValueError, match="the agent's wrappers are"):
         agent_hyperparams("graph_explorer_scalars",
                           overrides={"env_wrapper": {"some.Wrapper": {"x": 1}}})
+
+
+def test_the_a2c_node_frame_rung_changes_only_the_node_frame():
+    """graph_a2c_gssg_ego is rung 2C with egocentric node features, and the knob leaves the other
+    A2C rungs' settings (and so their archived runs' hashes) without a node_frame key."""
+    ego = agent_hyperparams("graph_a2c_gssg_ego", "none", {})
+    coefs = agent_hyperparams("graph_a2c_lstm_gssg_coefs", "none", {})
+    kwargs = ego["policy_kwargs"]["features_extractor_kwargs"]
+    assert kwargs["node_frame"] == "egocentric"
+    assert "node_frame" not in coefs["policy_kwargs"]["features_extractor_kwargs"]
+    rest = copy.deepcopy(ego)
+    del rest["policy_kwargs"]["features_extractor_kwargs"]["node_frame"]
+    assert rest == coefs
+    space = ESSGGEnv(scenes="FloorPlan2", observe_rgb=False).observation_space
+    built = ESSGGExtractor(space, **kwargs)
+    world = ESSGGExtractor(space, **coefs["policy_kwargs"]["features_extractor_kwargs"])
+    assert (built.node_frame, world.node_frame) == ("egocentric", "world")
