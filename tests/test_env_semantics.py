@@ -11,10 +11,15 @@ from reference import ALPHA, Reference
 
 import sb3_essgg  # noqa: F401
 from sb3_essgg.scenes import load_scene
+from sb3_essgg.scenes.visibility import scene_with_visibility
 
 RHO = 0.014
-# From the raw recording: FloorPlan1, pose {'x': -1.0, 'z': 1.0}_0 sees only the garbage can.
-GARBAGE_V = 0.8666228700796479
+# From the raw recording: FloorPlan1, pose {'x': -1.0, 'z': 1.0}_0 sees only the garbage can,
+# with v made by σ 1.5, c_base 2.9; the env serves the thesis's σ 1.0, c_base 3.5 by default.
+GARBAGE_V_RECORDED = 0.8666228700796479
+GARBAGE_V = 1 / (1 + (1 / GARBAGE_V_RECORDED - 1) ** (2 / 3) * np.exp(-0.6))
+# The kitchen as the env serves it by default, for the independent reference.
+SCENE = scene_with_visibility(load_scene("FloorPlan1"), "thesis")
 
 
 def make(**kw) -> gym.Env:
@@ -22,22 +27,24 @@ def make(**kw) -> gym.Env:
     return gym.make("ESSGG-v0", scenes=["FloorPlan1"], step_penalty=RHO, **kw)
 
 
-def test_reset_view_and_blocked_move_by_hand():
-    env = make()
+@pytest.mark.parametrize("visibility, garbage_v", [("thesis", GARBAGE_V),
+                                                   ("recorded", GARBAGE_V_RECORDED)])
+def test_reset_view_and_blocked_move_by_hand(visibility, garbage_v):
+    env = make(visibility=visibility)
     obs, info = env.reset(seed=0, options={"pose": (-1.0, 1.0, 0)})
     st = env.unwrapped.state
     n_obj = 68
     assert info["node_recall"] == pytest.approx(1 / n_obj)
     assert obs["gssg_node_mask"].sum() == 1 and obs["lssg_node_mask"].sum() == 1
-    assert obs["gssg_node_features"][0, 3] == pytest.approx(GARBAGE_V, abs=1e-7)
-    s0 = 0.1 * (1 / n_obj + 0.5 * GARBAGE_V) + 0.0 + 0.5 + 0.001 * 1
+    assert obs["gssg_node_features"][0, 3] == pytest.approx(garbage_v, abs=1e-7)
+    s0 = 0.1 * (1 / n_obj + 0.5 * garbage_v) + 0.0 + 0.5 + 0.001 * 1
     assert st.score() == pytest.approx(s0, abs=1e-12)
     # +x of (-1.0, 1.0) is not reachable: MoveRight at heading 0 is blocked; the view counts again.
     obs, r, term, trunc, info = env.step(np.array([4, 0]))
     assert not info["move_success"] and info["pose"] == (-1.0, 1.0, 0)
-    v1 = 1 - (1 - GARBAGE_V) * (1 - ALPHA * GARBAGE_V)
+    v1 = 1 - (1 - garbage_v) * (1 - ALPHA * garbage_v)
     assert st.V[st.node_order[0]] == pytest.approx(v1, abs=1e-12)
-    assert r == pytest.approx(0.1 * 0.5 * (v1 - GARBAGE_V) - RHO, abs=1e-12)
+    assert r == pytest.approx(0.1 * 0.5 * (v1 - garbage_v) - RHO, abs=1e-12)
     assert st.diversity == 1 and not term and not trunc
     assert obs["last_action"] == 4 * 3 + 0
 
@@ -50,7 +57,7 @@ SEQUENCE = [(1, 0), (0, 2), (1, 0), (1, 1), (3, 0), (4, 0), (0, 2), (0, 2), (2, 
 def test_sequence_matches_direct_calculation(mode):
     env = make(visibility_update=mode)
     obs, info = env.reset(seed=0, options={"pose": (-1.0, 1.0, 180)})
-    ref = Reference(load_scene("FloorPlan1"), -1.0, 1.0, 180, RHO, mode)
+    ref = Reference(SCENE, -1.0, 1.0, 180, RHO, mode)
     st = env.unwrapped.state
     s_prev, total = ref.score(), 0.0
     assert st.score() == pytest.approx(s_prev, abs=1e-12)
@@ -73,7 +80,7 @@ def test_sequence_matches_direct_calculation(mode):
                                    [ref.V[i] for i in st.node_order], atol=1e-6)
     # Rewards telescope to S_T − S_0.
     assert total == pytest.approx(ref.score() - Reference(
-        load_scene("FloorPlan1"), -1.0, 1.0, 180, RHO, mode).score(), abs=1e-9)
+        SCENE, -1.0, 1.0, 180, RHO, mode).score(), abs=1e-9)
     assert info["steps"] == len(SEQUENCE)
 
 
@@ -95,7 +102,7 @@ def test_spin_loophole_depends_on_visibility_mode():
     # Strict: one credit per position, so one turn gives at most the first-sighting value.
     strict = finals["once_per_position"][1]
     assert np.all(strict <= finals["once_per_pose"][1] + 1e-12)
-    scene = load_scene("FloorPlan1")
+    scene = SCENE
     first_v = {}
     for k in (2, 3, 0, 1):  # headings in the order the spin visits them, from 180°
         objs, vals = scene.visible(scene.pose_index(-1.0, 1.0, 90 * k))
@@ -235,3 +242,39 @@ def test_check_env_gymnasium_and_sb3():
     check_env(env)
     with pytest.warns(UserWarning, match="unconventional shape"):
         sb3_check_env(env)
+
+
+@pytest.mark.parametrize("sampling", ["fixed", "cycle"])
+def test_scene_sampling_rounds(sampling):
+    """Each kitchen once per round: in the given order (the thesis's macro-episodes) or
+    shuffled per round."""
+    names = ["FloorPlan1", "FloorPlan2", "FloorPlan3", "FloorPlan4"]
+    env = gym.make("ESSGG-v0", scenes=names, scene_sampling=sampling)
+    played = []
+    for i in range(12):
+        _, info = env.reset(seed=3 if i == 0 else None)
+        played.append(info["scene"])
+    rounds = [played[i:i + 4] for i in range(0, 12, 4)]
+    assert all(sorted(r) == names for r in rounds)
+    if sampling == "fixed":
+        assert rounds == [names] * 3
+    else:
+        assert any(r != names for r in rounds)
+    with pytest.raises(ValueError, match="scene_sampling='ordered': expected one of"):
+        gym.make("ESSGG-v0", scenes=names, scene_sampling="ordered")
+
+
+def test_credit_start_view_moves_the_start_recall_into_step_one():
+    """The thesis's env takes S_0 with R_node = R_edge = 0: the first reward also pays for what
+    the start pose shows; later rewards and S_T are unchanged."""
+    pose = {"pose": (-1.0, 1.0, 180)}
+    plain, thesis = make(), make(credit_start_view=True)
+    plain.reset(seed=0, options=pose)
+    thesis.reset(seed=0, options=pose)
+    st = plain.unwrapped.state
+    start_terms = 0.1 * st.node_recall + st.edge_recall
+    assert start_terms > 0
+    for i, (m, rot) in enumerate(SEQUENCE[:5]):
+        _, r0, *_ = plain.step(np.array([m, rot]))
+        _, r1, *_ = thesis.step(np.array([m, rot]))
+        assert r1 == pytest.approx(r0 + (start_terms if i == 0 else 0.0), abs=1e-12)

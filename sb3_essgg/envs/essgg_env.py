@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import math
-import numbers
 import os
 from collections.abc import Sequence
 from typing import Any
@@ -12,7 +10,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfig
+from sb3_essgg.envs.graph_state import VISIBILITY_MODES, GraphState, RewardConfig, finite
 from sb3_essgg.envs.motion import (
     MOVES,
     N_ACTIONS,
@@ -23,10 +21,12 @@ from sb3_essgg.envs.motion import (
     next_pose,
 )
 from sb3_essgg.envs.observation import POSITION_LIMIT, GraphLayout, GSSGArrays, LSSGCache
+from sb3_essgg.envs.scene_schedule import SceneSchedule
 from sb3_essgg.scenes.catalog import resolve_scenes
 from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
 from sb3_essgg.scenes.drawing.render_cache import RenderCache, shared_render_cache
 from sb3_essgg.scenes.scene import N_HEADINGS, Scene
+from sb3_essgg.scenes.visibility import check_visibility, scene_with_visibility
 
 __all__ = ["N_ACTIONS", "START_ACTION", "ESSGGEnv", "encode_action", "shared_render_cache"]
 
@@ -39,7 +39,8 @@ class ESSGGEnv(gym.Env):
     The agent stands on a 0.25 m grid of a kitchen facing one of four headings (AI2-THOR yaw:
     0° looks along +z, 90° along +x). Each step it moves, then rotates; it sees the objects
     AI2-THOR recorded as visible from its new pose, with soft visibility ``v`` (thesis eq.
-    13–14), and folds that local scene graph (LSSG) into its global scene graph (GSSG) by eq. 15
+    13–14, parameters as ``visibility`` names), and folds that local scene graph (LSSG) into
+    its global scene graph (GSSG) by eq. 15
     (:mod:`sb3_essgg.envs.graph_state`). The task: a complete GSSG in few steps.
 
     ## Action Space
@@ -86,7 +87,7 @@ class ESSGGEnv(gym.Env):
     The scene is drawn by ``scene_sampling`` and the pose uniformly among the scene's reachable
     poses, reproducibly from the seed; ``reset(options={"scene": name, "pose": (x, z,
     heading_deg)})`` fixes either. The view at the start pose is integrated into ``S_0``
-    (not rewarded).
+    (not rewarded, unless ``credit_start_view``).
 
     ## Episode End
 
@@ -105,13 +106,24 @@ class ESSGGEnv(gym.Env):
     :param scenes: the kitchens: a split name (``"train"`` FloorPlan1–5, 7, 9–12; ``"test"``
         FloorPlan13–15; ``"all"``), a scene name, a ``.scene.npz`` path, or a list of these.
         Default ``"train"`` (thesis 7.2).
+    :param visibility: the eq. 13–14 parameters of every kitchen's v
+        (:mod:`sb3_essgg.scenes.visibility`): ``"thesis"`` (default; σ 1.0, c_base 3.5 m,
+        k_size 1.5, s_ref 0.5 m in every kitchen, as the thesis's env computes it),
+        ``"recorded"`` (the shipped values: FloorPlan1–12 at σ 1.5, c_base 2.9 — every figure
+        measured before this default), or a mapping with ``sigma`` and ``c_base`` (and
+        optionally ``k_size``, ``s_ref``).
     :param max_steps: step cap, after which the episode is truncated (thesis 40).
     :param step_penalty: ρ of eq. 19, subtracted per step (thesis Table 2: 0.014 for A2C-LSTM).
     :param visibility_update: when eq. 15 credits a known object again: ``"every_step"``
         (thesis; repeated views count, the spin loophole of 7.5), ``"once_per_pose"``, or
         ``"once_per_position"`` (strict: once per object and grid position).
-    :param scene_sampling: ``"random"`` (a scene drawn uniformly per episode) or ``"cycle"``
-        (each scene once per round, shuffled per round: the thesis's macro-episodes).
+    :param scene_sampling: ``"random"`` (a scene drawn uniformly per episode), ``"cycle"``
+        (each scene once per round, shuffled per round) or ``"fixed"`` (each scene once per
+        round in the order of ``scenes``: the thesis's macro-episodes;
+        :mod:`sb3_essgg.envs.scene_schedule`).
+    :param credit_start_view: take S_0 with R_node = R_edge = 0, so that the first step's
+        reward also credits the recall of the start view (the thesis's env); default False
+        (S_0 includes it, unrewarded).
     :param image_size: render size in pixels, an int (square) or (H, W) (thesis 224).
     :param observe_rgb: include the ``rgb`` render (needed by the extractor's
         ``vision="finetune"``/``"frozen"``). Default False, as in every shipped config (graph-only
@@ -134,7 +146,9 @@ class ESSGGEnv(gym.Env):
 
     ## Version History
 
-    * v0: the thesis env on the 13 recorded kitchens; ``observe_rgb`` now defaults to False.
+    * v0: the thesis env on the 13 recorded kitchens; ``observe_rgb`` now defaults to False;
+      ``visibility="thesis"`` is the default (before it, the train kitchens served their
+      recorded σ 1.5 / c_base 2.9 values: ``visibility="recorded"``).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
@@ -147,21 +161,23 @@ class ESSGGEnv(gym.Env):
                  max_nodes: int = 96, max_edges: int = 192, alpha: float = 0.9,
                  seen_threshold: float = 0.8, lambda_node: float = 0.1, lambda_p: float = 0.5,
                  lambda_d: float = 0.001, render_mode: str | None = None,
-                 render_cache: RenderCache | None = None, lssg_cache_poses: int = 2048) -> None:
-        _check_numbers(step_penalty=step_penalty, alpha=alpha, seen_threshold=seen_threshold,
-                       lambda_node=lambda_node, lambda_p=lambda_p, lambda_d=lambda_d,
-                       fov_deg=fov_deg, camera_height=camera_height)
+                 render_cache: RenderCache | None = None, lssg_cache_poses: int = 2048,
+                 visibility: str | dict[str, float] = "thesis",
+                 credit_start_view: bool = False) -> None:
+        # Checks every weight (finite, α and the threshold in range), naming the argument.
+        self.reward_config = RewardConfig(lambda_node, lambda_p, lambda_d, step_penalty, alpha,
+                                          seen_threshold)
         if visibility_update not in VISIBILITY_MODES:
             raise ValueError(
                 f"visibility_update={visibility_update!r}: expected one of {VISIBILITY_MODES}"
             )
-        if scene_sampling not in ("random", "cycle"):
-            raise ValueError(f"scene_sampling={scene_sampling!r}: expected 'random' or 'cycle'")
         if int(max_steps) < 1:
             raise ValueError(f"max_steps={max_steps!r}: expected a positive integer")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode={render_mode!r}: expected None or 'rgb_array'")
-        self.scenes: list[Scene] = resolve_scenes(scenes)
+        self.visibility = check_visibility(visibility)
+        self.scenes: list[Scene] = [scene_with_visibility(s, self.visibility)
+                                    for s in resolve_scenes(scenes)]
         self._by_name = {s.name: s for s in self.scenes}
         self.layout = GraphLayout(max_nodes, max_edges)
         for s in self.scenes:
@@ -169,11 +185,11 @@ class ESSGGEnv(gym.Env):
         self.max_steps = int(max_steps)
         self.visibility_update = visibility_update
         self.scene_sampling = scene_sampling
-        self.reward_config = RewardConfig(lambda_node, lambda_p, lambda_d, float(step_penalty),
-                                          alpha, seen_threshold)
+        self.credit_start_view = bool(credit_start_view)
         h, w = (image_size, image_size) if isinstance(image_size, int) else image_size
-        self.camera = CameraConfig(width=int(w), height=int(h), fov_deg=float(fov_deg),
-                                   camera_height=float(camera_height))
+        self.camera = CameraConfig(width=int(w), height=int(h),
+                                   fov_deg=finite("fov_deg", fov_deg),
+                                   camera_height=finite("camera_height", camera_height))
         self.observe_rgb, self.observe_depth = bool(observe_rgb), bool(observe_depth)
         self.render_mode = render_mode
         self.action_space = spaces.MultiDiscrete([len(MOVES), len(ROTATIONS)])
@@ -193,7 +209,7 @@ class ESSGGEnv(gym.Env):
         self.observation_space = spaces.Dict(obs_spaces)
         self._lssg = LSSGCache(lssg_cache_poses)
         self._render_cache = render_cache if render_cache is not None else shared_render_cache()
-        self._cycle: list[int] = []
+        self._schedule = SceneSchedule(self.scenes, scene_sampling)
         self.scene: Scene = self.scenes[0]
         self.state: GraphState | None = None
 
@@ -215,7 +231,7 @@ class ESSGGEnv(gym.Env):
                                  f"{sorted(self._by_name)}")
             self.scene = self._by_name[name]
         else:
-            self.scene = self._draw_scene()
+            self.scene = self._schedule.draw(self.np_random)
         if options.get("pose") is not None:
             pose_index = checked_pose_index(self.scene, options["pose"])
         else:
@@ -227,6 +243,9 @@ class ESSGGEnv(gym.Env):
         self.state.integrate(pose_index)
         self._gssg = GSSGArrays(self.layout, self.scene)
         self._score = self.state.score()
+        if self.credit_start_view:  # thesis: S_0 without the start view's recall terms
+            self._score -= (self.reward_config.lambda_node * self.state.node_recall
+                            + self.state.edge_recall)
         self._last_action = START_ACTION
         self._done = False
         self._moves_tried = self._moves_ok = 0
@@ -300,13 +319,6 @@ class ESSGGEnv(gym.Env):
                         recalls=self.recalls)
 
     # -- internals ----------------------------------------------------------------------------
-    def _draw_scene(self) -> Scene:
-        if self.scene_sampling == "random":
-            return self.scenes[int(self.np_random.integers(len(self.scenes)))]
-        if not self._cycle:
-            self._cycle = self.np_random.permutation(len(self.scenes)).tolist()
-        return self.scenes[self._cycle.pop(0)]
-
     def _check_action(self, action: Any) -> tuple[int, int]:
         a = np.asarray(action)
         if a.shape != (2,) or a.dtype.kind not in "iu":
@@ -384,15 +396,3 @@ class ESSGGEnv(gym.Env):
             "scene": self.scene.name,
             "pose": self.scene.pose(self._pose_index),
         }
-
-
-def _check_numbers(**values: float) -> None:
-    """Reject NaN / infinite weights and out-of-range probabilities, naming the argument."""
-    for name, value in values.items():
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) \
-                or not math.isfinite(value):
-            raise ValueError(f"{name}={value!r}: expected a finite number")
-    if not 0.0 <= values["alpha"] <= 1.0:
-        raise ValueError(f"alpha={values['alpha']!r}: expected a weight in [0, 1] (eq. 15)")
-    if not 0.0 < values["seen_threshold"] <= 1.0:
-        raise ValueError(f"seen_threshold={values['seen_threshold']!r}: expected (0, 1]")

@@ -23,7 +23,9 @@ Integration of the view at a pose (the LSSG) into the GSSG:
 from __future__ import annotations
 
 import copy as _copy
-from dataclasses import dataclass
+import math
+import numbers
+from dataclasses import dataclass, fields
 
 import numpy as np
 
@@ -32,9 +34,19 @@ from sb3_essgg.scenes.scene import N_HEADINGS, Scene
 VISIBILITY_MODES = ("every_step", "once_per_pose", "once_per_position")
 
 
+def finite(name: str, value: object) -> float:
+    """``value`` as a float if it is a finite real number (not a bool or a string), else a
+    ``ValueError`` naming the argument ``name``."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not math.isfinite(value):
+        raise ValueError(f"{name}={value!r}: expected a finite number")
+    return float(value)
+
+
 @dataclass(frozen=True)
 class RewardConfig:
-    """Weights of the score S_t (eq. 18–19). Defaults: thesis / Li et al. values, ρ = 0.014."""
+    """Weights of the score S_t (eq. 18–19). Defaults: thesis / Li et al. values, ρ = 0.014.
+    Each must be a finite number, ``alpha`` in [0, 1], ``seen_threshold`` in (0, 1]; anything
+    else is a ``ValueError`` naming the field (as the env's argument)."""
 
     lambda_node: float = 0.1
     lambda_p: float = 0.5
@@ -42,6 +54,14 @@ class RewardConfig:
     step_penalty: float = 0.014  # ρ, per step
     alpha: float = 0.9  # eq. 15 weight of a new observation
     seen_threshold: float = 0.8  # V ≥ this counts as "seen" (eq. 20)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            object.__setattr__(self, f.name, finite(f.name, getattr(self, f.name)))
+        if not 0.0 <= self.alpha <= 1.0:
+            raise ValueError(f"alpha={self.alpha!r}: expected a weight in [0, 1] (eq. 15)")
+        if not 0.0 < self.seen_threshold <= 1.0:
+            raise ValueError(f"seen_threshold={self.seen_threshold!r}: expected (0, 1]")
 
 
 class GraphState:

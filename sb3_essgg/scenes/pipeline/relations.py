@@ -25,6 +25,8 @@ from typing import Literal
 
 import numpy as np
 
+from sb3_essgg.scenes.visibility import THESIS, TRAIN_RECORDING, recorded_params
+
 WALL_ID = "Wall"
 Relation = tuple[str, str, str]  # (source id, target id, relation name)
 
@@ -61,16 +63,17 @@ COMPONENTS = {
     "Knob": ("StoveBurner",),
 }
 
-#: Eq. 13–14 parameters the shipped recordings used: the README's values (σ 1.0, c_base 3.5)
-#: fit FloorPlan13–15 exactly, FloorPlan1–12 were recorded with σ 1.5, c_base 2.9 (fit to 1e-14).
-THESIS_VISIBILITY = {"sigma": 1.0, "c_base": 3.5}
-TRAIN_RECORDING_VISIBILITY = {"sigma": 1.5, "c_base": 2.9}
+#: Eq. 13–14 parameters the shipped recordings used (:mod:`sb3_essgg.scenes.visibility`): the
+#: README's values (σ 1.0, c_base 3.5) fit FloorPlan13–15 exactly, FloorPlan1–12 were recorded
+#: with σ 1.5, c_base 2.9 (fit to 1e-14).
+THESIS_VISIBILITY = {"sigma": THESIS.sigma, "c_base": THESIS.c_base}
+TRAIN_RECORDING_VISIBILITY = {"sigma": TRAIN_RECORDING.sigma, "c_base": TRAIN_RECORDING.c_base}
 
 
 def recorded_visibility_params(scene_name: str) -> dict[str, float]:
     """The eq. 13–14 ``sigma``/``c_base`` the shipped recording of ``scene_name`` used."""
-    number = int(scene_name.removeprefix("FloorPlan"))
-    return dict(TRAIN_RECORDING_VISIBILITY if number <= 12 else THESIS_VISIBILITY)
+    params = recorded_params(scene_name)
+    return {"sigma": params.sigma, "c_base": params.c_base}
 
 
 def soft_visibility(distance: float | np.ndarray, s_max: float | np.ndarray, sigma: float = 1.0,
