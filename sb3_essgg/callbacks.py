@@ -1,10 +1,12 @@
-"""SB3 callbacks: ESSGG episode metrics as TensorBoard scalars, and the acting memo's scope
-for SB3's own algorithms."""
+"""SB3 callbacks: ESSGG episode metrics as TensorBoard scalars, the acting memo's scope for
+SB3's own algorithms, and a training budget in episodes."""
 
 from __future__ import annotations
 
 from contextlib import ExitStack
+from typing import Any
 
+import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from sb3_essgg.features.state_memo import acting_memo, close_acting_memo
@@ -70,3 +72,40 @@ class ActingMemoCallback(BaseCallback):
 
     def _on_training_end(self) -> None:
         self._scope.close()
+
+
+class EpisodeBudget(BaseCallback):
+    """Stop training once ``max_episodes`` episodes have ended and been trained on (the
+    thesis's budget: 1000 macro-episodes = 10,000 episodes).
+
+    It stops at the first step *after* the last budgeted episode ended, so an algorithm that
+    updates on complete episodes (REINFORCE, RecurrentA2C with ``n_episodes``) makes its
+    update on that episode first; SB3's ``StopTrainingOnMaxEpisodes`` stops at the ending
+    step itself, before that update. Give ``learn`` a ``total_timesteps`` that does not bind
+    first (e.g. ``max_episodes`` × the step cap).
+
+    :param max_episodes: episodes to train on (≥ 1), counted over all envs.
+    """
+
+    def __init__(self, max_episodes: int, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if isinstance(max_episodes, bool) or int(max_episodes) < 1:
+            raise ValueError(f"max_episodes={max_episodes!r}: expected an integer ≥ 1")
+        self.max_episodes = int(max_episodes)
+        self.n_episodes = 0
+
+    def _on_step(self) -> bool:
+        if self.n_episodes >= self.max_episodes:
+            return False
+        self.n_episodes += int(np.sum(self.locals["dones"]))
+        return True
+
+
+def with_episode_budget(block: dict[str, Any], max_episodes: int) -> dict[str, Any]:
+    """A zoo hyperparameter block whose ``callback`` list ends with an
+    :class:`EpisodeBudget` of ``max_episodes`` (the block's own callbacks kept, in order)."""
+    callbacks = block.get("callback") or []
+    callbacks = list(callbacks) if isinstance(callbacks, list) else [callbacks]
+    budget = {f"{EpisodeBudget.__module__}.{EpisodeBudget.__qualname__}":
+              {"max_episodes": int(max_episodes)}}
+    return {**block, "callback": [*callbacks, budget]}

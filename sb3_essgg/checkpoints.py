@@ -53,10 +53,12 @@ def training_config(run: Path) -> dict[str, Any]:
 
 def make_eval_env(config: dict[str, Any], **overrides: Any) -> gym.Env:
     """``ESSGG-v0`` built like the run's training env (``env_kwargs`` and ``env_wrapper``),
-    with ``overrides`` (e.g. ``scenes``, ``max_steps``) applied to the env kwargs."""
+    with ``overrides`` (e.g. ``scenes``, ``max_steps``) applied to the env kwargs. A config
+    without ``visibility`` predates the thesis default: its env gets the recorded values."""
     from rl_zoo3.utils import get_wrapper_class
 
-    env = gym.make(ENV_ID, **{**dict(config.get("env_kwargs") or {}), **overrides})
+    env = gym.make(ENV_ID, **{"visibility": "recorded", **dict(config.get("env_kwargs") or {}),
+                              **overrides})
     wrapper = get_wrapper_class(config)
     return wrapper(env) if wrapper is not None else env
 
@@ -91,18 +93,26 @@ def check_compatible(model: Any, env: gym.Env, config: dict[str, Any],
                      allow_visibility_change: bool = False,
                      source: str | Path | None = None) -> None:
     """Refuse an env whose observations the checkpoint (file ``source``, named in the
-    message) cannot read, or (unless allowed) whose ``visibility_update`` differs from
-    training; the message says what differs."""
+    message) cannot read, or (unless allowed) whose ``visibility_update`` or ``visibility``
+    differs from training; the message says what differs."""
     where = "checkpoint" if source is None else f"checkpoint {str(source)!r}"
     problems = space_differences(model.observation_space, env.observation_space)
     if problems:
         raise ValueError(f"{where} and env observations differ ({_OBSERVATION_CAUSES}):\n"
                          + _first_lines(problems))
-    mode = (config.get("env_kwargs") or {}).get("visibility_update", "every_step")
+    env_kwargs = config.get("env_kwargs") or {}
+    mode = env_kwargs.get("visibility_update", "every_step")
     now = env.unwrapped.visibility_update
     if mode != now and not allow_visibility_change:
         raise ValueError(f"{where} was trained with visibility_update={mode!r}, env uses "
                          f"{now!r}; pass --allow-visibility-change to evaluate it anyway")
+    # A config without the key predates the thesis default: trained on the recorded values.
+    params = env_kwargs.get("visibility", "recorded")
+    if params != env.unwrapped.visibility and not allow_visibility_change:
+        raise ValueError(f"{where} was trained with visibility={params!r} (eq. 13–14 "
+                         f"parameters), env uses {env.unwrapped.visibility!r}; build the env "
+                         f"with visibility={params!r} (make_eval_env does, from the run's "
+                         "config) or pass --allow-visibility-change to evaluate it anyway")
 
 
 def describe_space(space: gym.Space) -> str:

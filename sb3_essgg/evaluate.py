@@ -38,6 +38,7 @@ from sb3_essgg.experiments.misses import MissRecorder, format_summary
 from sb3_essgg.experiments.moves import MoveLog, format_moves, move_table
 from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir, fresh_dir
 from sb3_essgg.metrics import mean_and_ci, recall_curves
+from sb3_essgg.scenes.visibility import VISIBILITY_NAMES
 
 
 def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mode: str,
@@ -130,7 +131,11 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--exp-id", type=int, default=0, help="experiment id (0: latest)")
     parser.add_argument("--load-best", action="store_true")
     parser.add_argument("--allow-visibility-change", action="store_true",
-                        help="evaluate a checkpoint under another visibility_update mode")
+                        help="evaluate a checkpoint under another visibility_update mode or "
+                             "other visibility parameters than it was trained on")
+    parser.add_argument("--visibility", choices=VISIBILITY_NAMES,
+                        help="eq. 13-14 parameters of v (default: the checkpoint's, else "
+                             "thesis)")
     parser.add_argument("--compare-random", action="store_true",
                         help="also run the random walk of the agent's own measured mean "
                              "length on the same settings")
@@ -201,12 +206,15 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         print(f"loaded {path}")
     trained = config.get("env_kwargs") or {}
     trained_mode = trained.get("visibility_update", "every_step")
+    # A checkpoint's config without the key predates the thesis default (recorded values).
+    visibility = args.visibility or (trained.get("visibility", "recorded") if args.algo
+                                     else "thesis")
     if args.max_steps is None:
         args.max_steps = int(trained.get("max_steps", 40))
     results: dict[str, Any] = {}
     for mode in args.visibility_update or [trained_mode]:
         overrides: dict[str, Any] = {"scenes": scenes, "max_steps": args.max_steps,
-                                     "visibility_update": mode}
+                                     "visibility_update": mode, "visibility": visibility}
         if args.step_penalty is not None:
             overrides["step_penalty"] = args.step_penalty
         agents: list[tuple[str, Any, gym.Env]] = []

@@ -15,7 +15,7 @@ from pathlib import Path
 import pytest
 
 from sb3_essgg.agents.random_walk import RandomWalkAgent
-from sb3_essgg.experiments import ablation, runs
+from sb3_essgg.experiments import ablation, evaluation
 
 RUN = "a2c_lstm-every_step-s0"
 ONE = ["--agents", "a2c_lstm", "--no-report"]
@@ -43,11 +43,13 @@ def no_training(monkeypatch):
     import sb3_essgg.zoo.cli
 
     monkeypatch.setattr(sb3_essgg.zoo.cli, "train_main", fake_train_main)
-    monkeypatch.setattr(runs, "_load_model", lambda spec, ckpt: (RandomWalkAgent(
+    monkeypatch.setattr(evaluation, "_load_model", lambda spec, ckpt: (RandomWalkAgent(
         stop_prob=0.2, seed=spec.seed), {}))
-    monkeypatch.setattr(runs, "_play_model", lambda spec, model, config, split, episodes, **_:
-                        runs.play_baseline(lambda _: model, split, spec.eval,
-                                           spec.visibility_update, spec.seed, episodes))
+    monkeypatch.setattr(evaluation, "_play_model",
+                        lambda spec, model, config, split, episodes, **_:
+                        evaluation.play_baseline(lambda _: model, split, spec.eval,
+                                                 spec.visibility_update, spec.seed, episodes,
+                                                 visibility=spec.visibility))
 
 
 @pytest.fixture

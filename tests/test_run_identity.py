@@ -293,3 +293,49 @@ def test_report_writes_its_manifest_and_prints_the_verdicts(tmp_path, preset, no
     for row in verdicts.itertuples():
         assert f"{row.agent} on {row.split} ({row.visibility_update}) vs {row.versus}: " \
                f"{row.diff:+.3f}" in printed
+
+
+def test_visibility_is_part_of_every_identity_and_labels_the_report(tmp_path, preset,
+                                                                    no_training):
+    """The recorded values are their own runs (``-vrec``), baselines and report rule; a record
+    without ``visibility`` (made before the thesis default) is labelled as recorded."""
+    body = json.loads(preset.read_text())
+    body["visibility"] = "recorded"
+    recorded = tmp_path / "recorded.yml"
+    recorded.write_text(json.dumps(body))
+    out = tmp_path / "out"
+    run_main(out, preset)
+    results = run_main(out, recorded)
+    assert _status(results) == {"a2c_lstm-every_step-vrec-s0": "done",
+                                "baselines-every_step-vrec-s0": "done"}  # nothing reused
+    thesis = json.loads((out / "runs" / RUN / "result.json").read_text())
+    other = json.loads((out / "runs" / "a2c_lstm-every_step-vrec-s0" / "result.json")
+                       .read_text())
+    assert thesis["settings"]["train"]["hyperparams"]["env_kwargs"]["visibility"] == "thesis"
+    assert other["settings"]["train"]["hyperparams"]["env_kwargs"]["visibility"] == "recorded"
+    assert thesis["hash"] != other["hash"]
+    write_report(out)
+    text = (out / "report" / "report.md").read_text()
+    assert "## test, visibility_update=every_step-vrec\n" in text
+    assert "## test, visibility_update=every_step\n" in text and report.VISIBILITY_NOTE in text
+    assert "training_every_step-vrec.png" in text  # training curves not mixed either
+    assert report.rule_of({"visibility_update": "every_step"}) == "every_step-vrec"
+
+
+def test_episode_budget_ends_the_run_when_its_episodes_are_trained(tmp_path, preset,
+                                                                    no_training):
+    """``episodes``: the run is complete once that many training episodes ended within its
+    checkpoint's steps (the stand-in trains 10-step episodes), even short of ``timesteps``; the
+    zoo config's callbacks end with the segment's remaining budget."""
+    body = json.loads(preset.read_text())
+    body.update(episodes=5, timesteps=400)
+    path = tmp_path / "budget.yml"
+    path.write_text(json.dumps(body))
+    out = tmp_path / "out"
+    assert _status(run_main(out, path))[RUN] == "done"
+    conf = (out / "runs" / RUN / "conf.py").read_text()
+    assert "with_episode_budget(" in conf and conf.rstrip().endswith(", 5)}")
+    result = json.loads((out / "runs" / RUN / "result.json").read_text())
+    assert result["settings"]["train"]["episodes"] == 5
+    assert runs.trained_episodes(out / "runs" / RUN, result["steps"]) >= 5
+    assert "episodes" not in ablation.plan(ablation.load_preset(preset))[0][0].train_settings()

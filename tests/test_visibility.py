@@ -115,3 +115,24 @@ def test_bad_visibility_names_the_problem(bad, match):
         check_visibility(bad)
     with pytest.raises(ValueError, match="visibility"):
         gym.make("ESSGG-v0", scenes="FloorPlan1", visibility=bad)
+
+
+def test_checkpoints_are_evaluated_on_the_visibility_they_trained_on():
+    """A zoo config names its ``visibility``; one without it predates the thesis default, so
+    its eval env gets the recorded values, and another env is refused unless allowed."""
+    from types import SimpleNamespace
+
+    from sb3_essgg.checkpoints import check_compatible, make_eval_env
+    from sb3_essgg.zoo.blocks import env_kwargs
+
+    assert env_kwargs()["visibility"] == "thesis"  # every shipped block writes it out
+    old = {"env_kwargs": {"scenes": "FloorPlan1"}}
+    assert make_eval_env(old).unwrapped.visibility == "recorded"
+    assert make_eval_env({"env_kwargs": env_kwargs(scenes="FloorPlan1")}).unwrapped.visibility \
+        == "thesis"
+    env = gym.make("ESSGG-v0", scenes="FloorPlan1")
+    model = SimpleNamespace(observation_space=env.observation_space)
+    check_compatible(model, env, {"env_kwargs": {"visibility": "thesis"}})
+    with pytest.raises(ValueError, match="trained with visibility='recorded'.*uses 'thesis'"):
+        check_compatible(model, env, old)
+    check_compatible(model, env, old, allow_visibility_change=True)

@@ -9,8 +9,9 @@ Usage::
 
 A preset (``sb3_essgg/experiments/presets/<name>.yml``, or a path to such a file) names the
 agents, seeds, training steps, visibility rules, vision mode, model/env overrides and the
-evaluation. The options ``--agents``, ``--seeds``, ``--timesteps``, ``--visibility-update`` and
-``--imitation-warm-start ENCODER.pt`` (thesis 6.4.2) replace the preset's values.
+evaluation. The options ``--agents``, ``--seeds``, ``--timesteps``, ``--episodes``,
+``--visibility-update`` and ``--imitation-warm-start ENCODER.pt`` (thesis 6.4.2) replace the
+preset's values.
 
 The preset and the replacements are checked against :mod:`.schema` before anything runs
 (types, ranges, known agents and splits, no repeated agent or seed, no unknown key). The run
@@ -54,6 +55,12 @@ from sb3_essgg.experiments.specs import WORKER_THREADS, EvalConfig, RunSpec
 #: Preset names of earlier versions, with what they are called now (a preset is named after the
 #: registry entry it benchmarks).
 RENAMED_PRESETS = {"explorer": "explorer_thesis", "explorer_strict_rho003": "explorer_strict"}
+#: Presets whose runs the current env and thesis blocks no longer make, and where their
+#: reports are kept.
+RETIRED_PRESETS = {
+    name: ("it ran SB3-style updates on the recorded visibility values; its report is "
+           f"results/ablation-thesis/archive/{name}/; the thesis protocol is preset 'thesis'")
+    for name in ("thesis_10envs", "thesis_1env")}
 
 
 def load_preset(name_or_path: str) -> dict[str, Any]:
@@ -62,6 +69,9 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
     path = Path(name_or_path)
     if path.suffix not in (".yml", ".yaml"):
         shipped = resources.files("sb3_essgg.experiments") / "presets" / f"{name_or_path}.yml"
+        if not shipped.is_file() and name_or_path in RETIRED_PRESETS:
+            raise PresetError(f"preset {name_or_path!r} was retired: "
+                              f"{RETIRED_PRESETS[name_or_path]}")
         if not shipped.is_file() and name_or_path in RENAMED_PRESETS:
             raise PresetError(f"preset {name_or_path!r} was renamed: use "
                               f"{RENAMED_PRESETS[name_or_path]!r}")
@@ -87,13 +97,16 @@ def plan(preset: dict[str, Any], warm_start: str | None = None
     """The training runs and shared baselines of a preset, in a fixed order."""
     ev = preset.get("eval") or {}
     eval_cfg = EvalConfig(**{**ev, "splits": tuple(ev.get("splits", ("train", "test")))})
+    visibility = preset.get("visibility", "thesis")
     runs = [RunSpec(agent=a, seed=int(s), visibility_update=v,
                     timesteps=int(preset["timesteps"]), vision=preset.get("vision", "cached"),
                     overrides=dict(preset.get("overrides") or {}), warm_start=warm_start,
-                    save_freq=int(preset.get("save_freq", 10_000)), eval=eval_cfg)
+                    save_freq=int(preset.get("save_freq", 10_000)), eval=eval_cfg,
+                    visibility=visibility, episodes=preset.get("episodes"))
             for v in preset.get("visibility_update", ["every_step"])
             for a in preset["agents"] for s in preset["seeds"]]
-    baselines = [BaselineSpec(seed=int(s), visibility_update=v, eval=eval_cfg)
+    baselines = [BaselineSpec(seed=int(s), visibility_update=v, eval=eval_cfg,
+                              visibility=visibility)
                  for v in preset.get("visibility_update", ["every_step"])
                  for s in preset["seeds"]]
     return runs, baselines
@@ -179,6 +192,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--agents", nargs="+", help="replace the preset's agents")
     p.add_argument("--seeds", nargs="+", type=int, help="replace the preset's seeds")
     p.add_argument("--timesteps", type=int, help="training steps per run")
+    p.add_argument("--episodes", type=int,
+                   help="training episodes per run (a budget within --timesteps)")
     p.add_argument("--visibility-update", nargs="+", choices=VISIBILITY_MODES)
     p.add_argument("--imitation-warm-start", metavar="ENCODER_PT",
                    help="start every run's extractor from this encoder.pt (thesis 6.4.2)")
@@ -200,7 +215,7 @@ def _parser() -> argparse.ArgumentParser:
 def _settings(args: argparse.Namespace) -> dict[str, Any]:
     """The preset with the command-line replacements, checked like a file."""
     preset = load_preset(args.preset)
-    given = [k for k in ("agents", "seeds", "timesteps", "visibility_update")
+    given = [k for k in ("agents", "seeds", "timesteps", "episodes", "visibility_update")
              if getattr(args, k) is not None]
     if not given:
         return preset

@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Any
 
 from sb3_essgg.experiments.episodes import ensure_table, tables_current
+from sb3_essgg.experiments.evaluation import play_baseline
 from sb3_essgg.experiments.identity import as_plain, scene_data_fingerprint, settings_hash
-from sb3_essgg.experiments.runs import play_baseline
-from sb3_essgg.experiments.specs import EvalConfig, table_hash
+from sb3_essgg.experiments.specs import EvalConfig, table_hash, visibility_tag
 from sb3_essgg.io import atomic_write_json, read_json
 
 WHO = ("random40", "spin", "oracle")
@@ -31,15 +31,18 @@ class BaselineSpec:
     seed: int
     visibility_update: str
     eval: EvalConfig = EvalConfig()
+    visibility: str = "thesis"
 
     @property
     def run_id(self) -> str:
-        return f"baselines-{self.visibility_update}-s{self.seed}"
+        return f"baselines-{self.visibility_update}{visibility_tag(self.visibility)}-s{self.seed}"
 
     def owner_hash(self) -> str:
-        """What every table of the folder is played from (seed, rule, scene data)."""
+        """What every table of the folder is played from (seed, rule, visibility parameters,
+        scene data)."""
         return settings_hash({"baselines": self.run_id, "seed": self.seed,
                               "visibility_update": self.visibility_update,
+                              "visibility": self.visibility,
                               "scene_data": scene_data_fingerprint()})
 
     def tables(self) -> dict[str, str]:
@@ -75,7 +78,8 @@ def execute_baselines(spec: BaselineSpec, out: Path) -> dict[str, Any]:
     for name, h in tables.items():
         split, who = name[:-4].split("_", 1)
         ensure_table(folder / name, h, ev.episodes, lambda s=split, m=makers[who]:
-                     play_baseline(m, s, ev, spec.visibility_update, spec.seed, ev.episodes))
+                     play_baseline(m, s, ev, spec.visibility_update, spec.seed, ev.episodes,
+                                   visibility=spec.visibility))
     atomic_write_json(done, {"run": spec.run_id, **as_plain(asdict(spec)), "settings": settings,
                              "hash": settings_hash(settings), "tables": tables})
     return {"run": spec.run_id, "status": "done"}

@@ -11,7 +11,7 @@ checkpoint's mean length plays the same starts. One row per (checkpoint, split) 
 random_eq_ci95`` (95 % CI half-widths over episodes). The file is rewritten atomically after
 each row, so a killed evaluation resumes at the first missing row.
 
-The evaluation is :func:`sb3_essgg.experiments.runs.evaluate_curve`; this module reads the
+The evaluation is :func:`sb3_essgg.experiments.evaluation.evaluate_curve`; this module reads the
 rows back for the report: :func:`plot_learning_curves` draws Node Recall against training env
 steps per agent (mean over seeds, ± SE across seeds) with the equal-length random walk dotted,
 :func:`curve_table` tabulates it, and :func:`chosen_on_train` picks each seed's checkpoint by
@@ -28,6 +28,7 @@ import numpy as np
 import pandas as pd
 
 from sb3_essgg.experiments.episodes import HASH_COLUMN
+from sb3_essgg.experiments.specs import rule_of
 from sb3_essgg.io import read_file
 
 CURVE_COLUMNS = ["env_steps", "split", "node_recall", "node_recall_ci95", "steps", "random_eq",
@@ -55,7 +56,7 @@ def collect_curves(out: Path, runs: list[dict[str, Any]]) -> pd.DataFrame:
             if HASH_COLUMN in df.columns and res.get("curve"):
                 df = df[df.pop(HASH_COLUMN) == res["curve"]]
             frames.append(df.assign(agent=spec["agent"], seed=spec["seed"],
-                                    visibility_update=spec["visibility_update"]))
+                                    visibility_update=rule_of(spec)))
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 

@@ -96,3 +96,4 @@ def inventory(out: Path) -> Inventory:
         inv.problems += [f"{name}: planned but not finished (no record in {str(out)!r}); "
                          f"{RERUN}" for name in sorted(set(plan) - have)]
     return inv
+

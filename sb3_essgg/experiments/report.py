@@ -61,7 +61,7 @@ from sb3_essgg.experiments.curve import (  # noqa: E402
     plot_learning_curves,
 )
 from sb3_essgg.experiments.episodes import curve, write_table  # noqa: E402
-from sb3_essgg.experiments.inventory import Inventory, inventory  # noqa: E402
+from sb3_essgg.experiments.inventory import Inventory, inventory
 from sb3_essgg.experiments.manifest import write_manifest
 from sb3_essgg.experiments.pairs import pair_lines, pair_table  # noqa: E402
 from sb3_essgg.experiments.plots import (  # noqa: E402
@@ -71,7 +71,8 @@ from sb3_essgg.experiments.plots import (  # noqa: E402
     save_figure,
     steps_axis,
 )
-from sb3_essgg.experiments.runs import train_log  # noqa: E402
+from sb3_essgg.experiments.segments import train_log  # noqa: E402
+from sb3_essgg.experiments.specs import VISIBILITY_NOTE, rule_of
 from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
 from sb3_essgg.experiments.symmetry import symmetry_lines, symmetry_table  # noqa: E402
 from sb3_essgg.experiments.thesis_tables import thesis_lines, thesis_table  # noqa: E402
@@ -106,7 +107,7 @@ def collect(out: Path, inv: Inventory) -> tuple[pd.DataFrame, dict, dict]:
     for res in inv.runs:
         spec = res["spec"]
         run_dir = out / "runs" / res["run"]
-        agent, rule, seed = spec["agent"], spec["visibility_update"], spec["seed"]
+        agent, rule, seed = spec["agent"], rule_of(spec), spec["seed"]
         window = spec["eval"]["train_window"]
         log = train_log(run_dir).tail(window)
         add(agent, "train (training episodes)", rule, seed, log, agent, "agent")
@@ -117,7 +118,7 @@ def collect(out: Path, inv: Inventory) -> tuple[pd.DataFrame, dict, dict]:
     for rec in inv.baselines:
         for name, df in inv.tables[out / "baselines" / rec["run"]].items():
             split, who = name[:-4].split("_", 1)
-            add(who, split, rec["visibility_update"], rec["seed"], df, "", who)
+            add(who, split, rule_of(rec), rec["seed"], df, "", who)
     return pd.DataFrame(rows), recalls, curves
 
 
@@ -211,7 +212,7 @@ def markdown(tab: pd.DataFrame, verd: pd.DataFrame, figures: list[str],
              select_max_steps: float | None = None, problems: list[str] = (),
              symmetry: pd.DataFrame | None = None, thesis: pd.DataFrame | None = None,
              pairs: pd.DataFrame | None = None) -> str:
-    lines = ["# Ablation report", ""]
+    lines = ["# Ablation report", "", VISIBILITY_NOTE, ""]
     if problems:  # first, so that nobody reads the tables without knowing what is missing
         lines += ["## Left out of this report", ""] + [f"- {p}" for p in problems] + [""]
     groups = sorted(tab.groupby(["split", "visibility_update"], sort=False),
@@ -262,7 +263,7 @@ def plot_training(out: Path, report: Path, runs: list[dict[str, Any]], smooth: i
     by_rule: dict[str, dict[str, list[pd.DataFrame]]] = {}
     for res in runs:
         log = train_log(out / "runs" / res["run"])
-        by_rule.setdefault(res["spec"]["visibility_update"], {}).setdefault(
+        by_rule.setdefault(rule_of(res["spec"]), {}).setdefault(
             res["spec"]["agent"], []).append(log)
     names = []
     for rule, by_agent in by_rule.items():
@@ -324,7 +325,7 @@ def copy_trajectories(out: Path, report: Path, runs: list[dict[str, Any]]) -> li
         spec = res["spec"]
         for split in spec["eval"]["splits"]:
             src = out / "runs" / res["run"] / "eval" / f"{split}_agent" / "episode_0.png"
-            name = f"trajectories/{spec['agent']}_{spec['visibility_update']}_{split}.png"
+            name = f"trajectories/{spec['agent']}_{rule_of(spec)}_{split}.png"
             if src.is_file() and name not in names:
                 with atomic_open(report / name, "wb") as fh:
                     fh.write(src.read_bytes())

@@ -15,6 +15,7 @@ from typing import Any
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.features.extractor import VISION_MODES
 from sb3_essgg.scenes import SPLITS, SYMMETRIC_SPLITS
+from sb3_essgg.scenes.visibility import VISIBILITY_NAMES
 from sb3_essgg.zoo.registry import agent_spec
 
 Check = Callable[[Any, str], Any]
@@ -141,7 +142,10 @@ PRESET_FIELDS: dict[str, Field] = {
     "agents": Field(distinct_list(agent_name, "agent names"), required=True),
     "seeds": Field(distinct_list(integer(0), "integer seeds"), required=True),
     "timesteps": Field(integer(1), required=True, help="training env steps per run"),
+    "episodes": Field(integer(1), help="training episodes per run (timesteps then caps it)"),
     "visibility_update": Field(distinct_list(choice(VISIBILITY_MODES), "visibility rules")),
+    "visibility": Field(choice(VISIBILITY_NAMES),
+                        help="eq. 13-14 parameters of v: thesis (default) or recorded"),
     "vision": Field(choice(VISION_MODES), help="the extractor's image stream"),
     "save_freq": Field(integer(1), help="checkpoint every this many steps"),
     "overrides": Field(mapping, help="nested dict merged into each agent's zoo block"),

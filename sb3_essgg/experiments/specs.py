@@ -47,9 +47,30 @@ class EvalConfig:
     curve_episodes: int = 0
 
 
+def visibility_tag(visibility: str) -> str:
+    """Run-id suffix of the eq. 13–14 parameters: none for the default ``"thesis"``,
+    ``"-vrec"`` for ``"recorded"`` (:mod:`sb3_essgg.scenes.visibility`)."""
+    return "" if visibility == "thesis" else f"-v{visibility[:3]}"
+
+
+def rule_of(record: dict[str, Any]) -> str:
+    """The env setting a run or baseline record was measured on: its visibility rule, tagged
+    ``-vrec`` where v had the recorded parameters (a record without ``visibility`` predates the
+    thesis default, so it was measured on the recorded ones)."""
+    return record["visibility_update"] + visibility_tag(record.get("visibility", "recorded"))
+
+
+#: The report's statement of the env's visibility parameters (see :func:`rule_of`).
+VISIBILITY_NOTE = ("Visibility v (eq. 13–14): the thesis's parameters (σ 1.0, c_base 3.5 m) on "
+                   "every kitchen, except where a rule is tagged `-vrec`: the recorded values "
+                   "(FloorPlan1–12 at σ 1.5, c_base 2.9 m), on which every figure before the "
+                   "thesis default was measured.")
+
+
 @dataclass(frozen=True)
 class RunSpec:
-    """One training run: agent × seed × visibility rule (× warm start)."""
+    """One training run: agent × seed × visibility rule (× warm start) on the eq. 13–14
+    parameters ``visibility`` (``"thesis"`` or ``"recorded"``, train and evaluation alike)."""
 
     agent: str
     seed: int
@@ -60,17 +81,23 @@ class RunSpec:
     warm_start: str | None = None
     save_freq: int = 10_000
     eval: EvalConfig = EvalConfig()
+    visibility: str = "thesis"
+    # A budget in training episodes (the thesis: 1000 macro-episodes = 10,000); ``timesteps``
+    # then only caps the run. None: ``timesteps`` is the budget.
+    episodes: int | None = None
 
     @property
     def run_id(self) -> str:
         tag = "-im" if self.warm_start else ""
-        return f"{self.agent}-{self.visibility_update}{tag}-s{self.seed}"
+        return (f"{self.agent}-{self.visibility_update}{visibility_tag(self.visibility)}{tag}"
+                f"-s{self.seed}")
 
     def block_overrides(self) -> dict[str, Any]:
         """The overrides given to :func:`~sb3_essgg.zoo.registry.agent_hyperparams`."""
         over: dict[str, Any] = json.loads(json.dumps(self.overrides))  # deep copy
         env = over.setdefault("env_kwargs", {})
         env["visibility_update"] = self.visibility_update
+        env["visibility"] = self.visibility
         over["monitor_kwargs"] = MONITOR_KWARGS  # the thesis block has it; a tuple for Monitor
         if self.warm_start:
             pk = over.setdefault("policy_kwargs", {})
@@ -80,12 +107,15 @@ class RunSpec:
 
     def train_settings(self) -> dict[str, Any]:
         """What the trained model depends on (hashed into the run's identity)."""
-        return as_plain({
+        settings = {
             "agent": self.agent, "algo": agent_spec(self.agent).algo,
             "hyperparams": agent_hyperparams(self.agent, self.vision, self.block_overrides()),
             "timesteps": self.timesteps, "seed": self.seed,
             "warm_start_sha256": file_sha256(self.warm_start) if self.warm_start else None,
-            "scene_data": scene_data_fingerprint()})
+            "scene_data": scene_data_fingerprint()}
+        if self.episodes is not None:  # only when set: step-budget runs keep their hashes
+            settings["episodes"] = self.episodes
+        return as_plain(settings)
 
     def settings(self) -> dict[str, Any]:
         """The training settings and the evaluation config: what ``result.json`` holds."""

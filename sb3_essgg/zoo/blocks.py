@@ -30,9 +30,11 @@ TABLE_8 = {"learning_rate": 1e-4, "gamma": 0.99, "max_grad_norm": 0.5}
 
 
 def env_kwargs(step_penalty: float = 0.014, **overrides: Any) -> dict[str, Any]:
-    """ESSGG-v0 kwargs: train kitchens, ρ (Table 2), thesis visibility rule, no per-step render
-    (vision comes cached or not at all)."""
-    return {"scenes": "train", "step_penalty": step_penalty,
+    """ESSGG-v0 kwargs: train kitchens, ρ (Table 2), the thesis's visibility parameters and
+    visibility rule, no per-step render (vision comes cached or not at all). ``visibility`` is
+    written out, not left to the env's default, so that it is part of every settings hash and
+    saved config."""
+    return {"scenes": "train", "step_penalty": step_penalty, "visibility": "thesis",
             "visibility_update": "every_step", "observe_rgb": False, **overrides}
 
 
