@@ -14,7 +14,8 @@ import pandas as pd
 import pytest
 
 from sb3_essgg.experiments import ablation
-from sb3_essgg.experiments.runs import latest_checkpoint
+from sb3_essgg.experiments.schema import PresetError
+from sb3_essgg.experiments.segments import latest_checkpoint
 from sb3_essgg.experiments.thesis_tables import THESIS
 from sb3_essgg.zoo.registry import agent_hyperparams
 
@@ -25,8 +26,8 @@ THESIS_AGENTS = list(THESIS)  # the thesis's four, by registry name
 def test_presets_load_and_plan_every_agent_seed_and_rule():
     for name in ("thesis", "fast", "smoke", "explorer_thesis", "explorer_rho002", "explorer_strict",
                  "explorer_strict_rho005", "explorer_full", "explorer_full_ablation", "quickstart",
-                 "thesis_10envs", "thesis_1env", "graph_explorer", "graph_explorer_400k",
-                 "graph_ablation"):
+                 "thesis_ablation_visibility", "thesis_ablation_update", "thesis_ablation_head",
+                 "graph_explorer", "graph_explorer_400k", "graph_ablation"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
         rules = preset["visibility_update"]
@@ -36,7 +37,19 @@ def test_presets_load_and_plan_every_agent_seed_and_rule():
     thesis = ablation.load_preset("thesis")
     assert sorted(thesis["agents"]) == sorted(THESIS_AGENTS)
     assert len(thesis["seeds"]) == 10
-    assert thesis["timesteps"] == 266_000 and thesis["eval"]["episodes"] == 300
+    assert thesis["episodes"] == 10_000 and thesis["eval"]["episodes"] == 300
+    assert thesis["eval"]["train_window"] == 2000  # the thesis's last 200 macro-episodes
+    runs, _ = ablation.plan(thesis)
+    assert {r.episodes for r in runs} == {10_000} and {r.visibility for r in runs} == {"thesis"}
+    arms = {name: ablation.plan(ablation.load_preset(f"thesis_ablation_{name}"))[0][0]
+            for name in ("visibility", "update", "head")}
+    base = runs[0].train_settings()["hyperparams"]  # a2c_lstm seed 0 of the thesis preset
+    assert arms["visibility"].visibility == "recorded"
+    assert arms["update"].train_settings()["hyperparams"] == {**base, "n_episodes": None}
+    head = arms["head"].train_settings()["hyperparams"]
+    assert head["policy_kwargs"] == {**base["policy_kwargs"], "joint_action": False}
+    with pytest.raises(PresetError, match="'thesis_10envs' was retired: .*SB3-style"):
+        ablation.load_preset("thesis_10envs")
 
 
 def test_bad_presets_and_shards_name_the_problem(tmp_path):

@@ -161,8 +161,9 @@ def test_repo_hyperparams_build_and_learn(conf):
         pk["lstm_hidden_size"] = 16
     if "hidden_dim" in pk:  # SequencePolicy (recurrent_a2c, reinforce)
         pk.update(hidden_dim=16, ff_dim=16, trunk_arch=[16])
-    if "n_episodes" in hp:
+    if hp.get("n_episodes") is not None:  # updates on complete episodes: end them within 8
         hp["n_episodes"] = 1
+        env_kwargs["max_steps"] = 8
     if "n_steps" in hp:
         hp["n_steps"] = 8
     if "batch_size" in hp:

@@ -33,6 +33,7 @@ from torch import nn
 
 from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.policies.cores import SEQUENCE_MODELS, SeqState, make_core
+from sb3_essgg.policies.joint_action import JointCategoricalDistribution
 from sb3_essgg.policies.trunk import ThesisTrunk, check_activation
 
 NetArch = list[int] | dict[str, list[int]]
@@ -77,6 +78,9 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
     :param optimizer_kwargs: its keyword arguments, the learning rate excluded; ``None`` with
         Adam gives SB3's eps 1e-5 plus ``fused=True`` (same update, one kernel for all
         parameters).
+    :param joint_action: a MultiDiscrete action as one softmax over all its combinations
+        (:class:`~sb3_essgg.policies.joint_action.JointCategoricalDistribution`; the thesis: 15
+        (move, rotate) pairs) instead of SB3's independent heads (default ``False``).
 
     Observations inside one call are ``T × B`` steps flattened time-major (step-major); the
     state and ``episode_starts`` give the layout (see :mod:`sb3_essgg.policies.cores`).
@@ -99,7 +103,8 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
                  features_extractor_kwargs: dict[str, Any] | None = None,
                  share_features_extractor: bool = True, normalize_images: bool = True,
                  optimizer_class: type[torch.optim.Optimizer] = torch.optim.Adam,
-                 optimizer_kwargs: dict[str, Any] | None = None) -> None:
+                 optimizer_kwargs: dict[str, Any] | None = None,
+                 joint_action: bool = False) -> None:
         name = type(self).__name__
         fixed = self.fixed_sequence_model
         if sequence_model is None:
@@ -124,7 +129,11 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
         if not share_features_extractor:
             raise ValueError(f"{name} shares one extractor and one core between actor and "
                              "critic (thesis Figure 17): share_features_extractor must be True")
-        # Read by _build_mlp_extractor, which the parent constructor calls.
+        if joint_action and not isinstance(action_space, spaces.MultiDiscrete):
+            raise ValueError(f"{name}: joint_action=True needs a MultiDiscrete action space, "
+                             f"got {action_space}")
+        # Read by _build_mlp_extractor and _build, which the parent constructor calls.
+        self.joint_action = bool(joint_action)
         self.sequence_model = sequence_model
         self.core_kwargs = dict(hidden_dim=hidden_dim, n_layers=n_layers, n_heads=n_heads,
                                 ff_dim=ff_dim, dropout=dropout, context_window=context_window)
@@ -158,7 +167,18 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
         data = super()._get_constructor_parameters()
         data.update(sequence_model=self.sequence_model, trunk_arch=self.trunk_arch,
                     **self.core_kwargs)
+        if self.joint_action:  # only when set: configs saved before the option load unchanged
+            data["joint_action"] = True
         return data
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        self._use_joint_action()
+        super()._build(lr_schedule)
+
+    def _use_joint_action(self) -> None:
+        """With ``joint_action``, the action distribution is one categorical over the pairs."""
+        if self.joint_action:
+            self.action_dist = JointCategoricalDistribution(self.action_space.nvec)
 
     # -- state ----------------------------------------------------------------------------
     def initial_state(self, n_envs: int) -> SeqState:
@@ -303,6 +323,7 @@ class SequenceActorPolicy(SequenceActorCriticPolicy):
     def _build(self, lr_schedule: Schedule) -> None:
         """SB3's ``ActorCriticPolicy._build`` (networks, optional orthogonal init, optimizer)
         without the value head."""
+        self._use_joint_action()
         self._build_mlp_extractor()
         self.action_net = self.action_dist.proba_distribution_net(
             latent_dim=self.mlp_extractor.latent_dim_pi)

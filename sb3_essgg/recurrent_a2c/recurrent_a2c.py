@@ -10,6 +10,12 @@ it had when acting; gradients stop at the rollout boundary, as in truncated BPTT
 Loss = −mean(A·log π) + ``vf_coef``·MSE(V, R) − ``ent_coef``·mean(H) with GAE(``gae_lambda``)
 advantages (1.0: plain n-step returns); the critic bootstraps at truncation
 (``TimeLimit.truncated``) and at the rollout's end, never at termination (Stop).
+
+``n_episodes=k`` switches to the thesis code's update: collect ``k`` complete episodes (as
+REINFORCE does; the thesis: ``k = 1``, one update after every episode), replay each from zero
+memory, and use the Monte-Carlo returns G_t = Σ γ^i r_{t+i} with the step cap treated as the
+end (nothing bootstrapped) and A = G − V (``gae_lambda`` and the time-limit bootstrap are not
+used); the loss is the same.
 """
 
 from __future__ import annotations
@@ -29,7 +35,7 @@ from stable_baselines3.common.vec_env import VecEnv
 
 import sb3_essgg.recurrent_a2c.policies as policies  # noqa: E402  (module, not the package)
 from sb3_essgg.common.sequence.base import SequenceOnPolicyAlgorithm, policy_aliases_of
-from sb3_essgg.common.sequence.buffers import SequenceRolloutBuffer
+from sb3_essgg.common.sequence.buffers import EpisodeBuffer, SequenceRolloutBuffer
 from sb3_essgg.common.sequence.type_aliases import SequenceSamples
 from sb3_essgg.policies import SequenceActorCriticPolicy
 from sb3_essgg.policies.cores import select_state
@@ -59,6 +65,9 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
     :param max_grad_norm: gradient-norm clip (thesis: 0.5).
     :param normalize_advantage: normalise advantages over the rollout (thesis: off, as SB3's
         A2C).
+    :param n_episodes: ``None`` (default): an update every ``n_steps`` steps per env, as
+        above; an integer k: an update on every k complete episodes with Monte-Carlo returns
+        (the thesis code: 1; see the module docstring).
     :param stats_window_size: episodes averaged in the ``rollout/*`` logs (SB3's default 100).
     :param tensorboard_log: TensorBoard log folder, or ``None`` for none.
     :param policy_kwargs: keyword arguments of the policy (see
@@ -78,7 +87,8 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
                  learning_rate: float | Schedule = 1e-4, n_steps: int = 40,
                  gamma: float = 0.99, gae_lambda: float = 1.0, ent_coef: float = 0.03,
                  vf_coef: float = 1.0, max_grad_norm: float = 0.5,
-                 normalize_advantage: bool = False, stats_window_size: int = 100,
+                 normalize_advantage: bool = False, n_episodes: int | None = None,
+                 stats_window_size: int = 100,
                  tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
                  verbose: int = 0, seed: int | None = None, device: torch.device | str = "auto",
                  _init_setup_model: bool = True) -> None:
@@ -89,18 +99,31 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
                          tensorboard_log=tensorboard_log, policy_kwargs=policy_kwargs,
                          verbose=verbose, seed=seed, device=device, _init_setup_model=False,
                          supported_action_spaces=(spaces.Discrete, spaces.MultiDiscrete))
+        if n_episodes is not None and (isinstance(n_episodes, bool) or int(n_episodes) < 1):
+            raise ValueError(f"n_episodes={n_episodes!r}: expected None (n-step rollouts) or "
+                             "a number of complete episodes ≥ 1")
         self.normalize_advantage = normalize_advantage
+        self.n_episodes = None if n_episodes is None else int(n_episodes)
         if _init_setup_model:
             self._setup_model()
 
-    def _make_buffer(self) -> SequenceRolloutBuffer:
+    def _make_buffer(self) -> SequenceRolloutBuffer | EpisodeBuffer:
+        if self.n_episodes is not None:
+            return self._episode_buffer(self.n_episodes)
         return SequenceRolloutBuffer(
             self.n_steps, self.observation_space, self.action_space, device=self.device,
             gamma=self.gamma, gae_lambda=self.gae_lambda, n_envs=self.n_envs)
 
     def _collect_rollouts(self, env: VecEnv, callback: BaseCallback,
                           rollout_buffer: RolloutBuffer, n_rollout_steps: int) -> bool:
-        """Fill the buffer with ``n_rollout_steps`` steps per env (dropout off)."""
+        """Fill the buffer with ``n_rollout_steps`` steps per env (dropout off), or with
+        ``n_episodes`` complete episodes."""
+        if self.n_episodes is not None:
+            if not isinstance(rollout_buffer, EpisodeBuffer) or (
+                    rollout_buffer.n_envs, rollout_buffer.buffer_size) != (env.num_envs,
+                                                                           self.n_episodes):
+                rollout_buffer = self.rollout_buffer = self._make_buffer()
+            return self._collect_episodes(env, callback, rollout_buffer)
         assert isinstance(rollout_buffer, SequenceRolloutBuffer)
         assert self._last_obs is not None, "no previous observation"
         self.policy.set_training_mode(False)
@@ -108,29 +131,22 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         rollout_buffer.set_initial_state(self._last_seq_state)
         callback.on_rollout_start()
         state = self._last_seq_state
-        n_steps = 0
-        dones = self._last_episode_starts
-        while n_steps < n_rollout_steps:
-            actions, values, log_probs, entropy, state = self._act(state)
-            actions_np = actions.cpu().numpy()
-            new_obs, rewards, dones, infos = env.step(actions_np)
-            self.num_timesteps += env.num_envs
-            callback.update_locals(locals())
-            if not callback.on_step():
+        for _ in range(n_rollout_steps):
+            step = self._step_envs(env, callback, state)
+            if step is None:
                 return False
-            self._update_info_buffer(infos, dones)
-            n_steps += 1
+            actions_np = step.actions
             if isinstance(self.action_space, spaces.Discrete):
                 actions_np = actions_np.reshape(-1, 1)
-            rewards = self._bootstrap_truncated(rewards, dones, infos, state)
+            rewards = self._bootstrap_truncated(step.rewards, step.dones, step.infos,
+                                                step.state)
             rollout_buffer.add(self._last_obs, actions_np, rewards, self._last_episode_starts,
-                               values, log_probs, entropy=entropy)
-            self._last_obs = new_obs
-            self._last_episode_starts = dones
-            self._last_seq_state = state
+                               step.values, step.log_probs, entropy=step.entropy)
+            state = self._advance(step)
+        dones = self._last_episode_starts
         with torch.inference_mode():  # as _act: the same memo tables, no mode switch
             last_values = self.policy.predict_values(
-                obs_as_tensor(new_obs, self.device), state,
+                obs_as_tensor(self._last_obs, self.device), state,
                 torch.as_tensor(dones, dtype=torch.float32, device=self.device))
         rollout_buffer.compute_returns_and_advantage(last_values=last_values, dones=dones)
         callback.on_rollout_end()
@@ -162,22 +178,33 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         return values.flatten(), log_prob, entropy
 
     def train(self) -> None:
-        """One gradient step on the whole rollout (dropout on)."""
-        self.policy.set_training_mode(True)
-        self._update_learning_rate(self.policy.optimizer)
-        (data,) = self.rollout_buffer.get()  # the whole rollout, time-major
-        values, log_prob, entropy = self.evaluate_rollout(data)
-        advantages = data.advantages
+        """One gradient step on the whole rollout, or on the batch of complete episodes
+        (dropout on); none when the budget ran out before an episode completed."""
+        if self.n_episodes is not None:
+            if not self.rollout_buffer.complete:
+                return
+            batch = self.rollout_buffer.batch()
+            self._start_update()
+            values, log_prob, entropy = self._replay_episodes(batch)
+            returns = batch.returns
+            advantages = returns - values.detach()
+            ev_values, ev_returns = values.detach().cpu().numpy(), returns.cpu().numpy()
+        else:
+            (data,) = self.rollout_buffer.get()  # the whole rollout, time-major
+            self._start_update()
+            values, log_prob, entropy = self.evaluate_rollout(data)
+            returns, advantages = data.returns, data.advantages
+            ev_values = self.rollout_buffer.values.flatten()
+            ev_returns = self.rollout_buffer.returns.flatten()
         if self.normalize_advantage:
             advantages = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
         policy_loss = -(advantages * log_prob).mean()
-        value_loss = F.mse_loss(data.returns, values)
+        value_loss = F.mse_loss(returns, values)
         entropy_loss = -entropy.mean()
         loss = policy_loss + self.ent_coef * entropy_loss + self.vf_coef * value_loss
         grad_norm = self._clip_and_step(loss)
         self._n_updates += 1
-        ev = explained_variance(self.rollout_buffer.values.flatten(),
-                                self.rollout_buffer.returns.flatten())
+        ev = explained_variance(ev_values, ev_returns)
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         self.logger.record("train/explained_variance", ev)
         self.logger.record("train/entropy_loss", entropy_loss.item())

@@ -1,10 +1,17 @@
-"""REINFORCE with batch-normalised Monte-Carlo returns (thesis 5.1, eq. 8); no critic.
+"""REINFORCE with normalised Monte-Carlo returns (thesis 5.1, eq. 8); no critic.
 
 Each rollout steps all envs until ``n_episodes`` episodes have *ended* (an episode joins the
 batch only when complete; one still running carries over to the next batch). The update
 replays the batch of whole episodes from zero memory as one padded sequence batch and
-minimises −mean_t(Ĝ_t · log π(a_t|h_t)) − ``ent_coef``·mean_t H, with
-Ĝ = (G − mean(G)) / (std(G) + 1e-8) over all steps of the batch and G_t = Σ_k γ^k r_{t+k}.
+minimises −mean_t(Ĝ_t · log π(a_t|h_t)) − ``ent_coef``·mean_t H, G_t = Σ_k γ^k r_{t+k}, with
+``normalize_returns``:
+
+* ``"batch"`` (or ``True``): Ĝ = (G − mean(G)) / (std(G) + 1e-8) over all steps of the batch
+  (population std), eq. 8 as written;
+* ``"episode"``: within each episode, Ĝ = (G − mean(G)) / max(std(G), 0.01) with the sample
+  std (1 for a one-step episode, whose Ĝ is 0 anyway) — the thesis code's rule, with
+  ``n_episodes=1`` one update after every episode;
+* ``"none"`` (or ``False``): Ĝ = G.
 
 Batches are strictly on-policy: with ``n_envs=1`` (the thesis's single worker) a batch closes
 exactly when its last episode ends; with more envs the episodes still running when a batch
@@ -35,9 +42,42 @@ from sb3_essgg.policies import SequenceActorPolicy
 SelfREINFORCE = TypeVar("SelfREINFORCE", bound="REINFORCE")
 
 
+#: The ``normalize_returns`` rules (see the module docstring).
+RETURN_NORMALISATIONS = ("batch", "episode", "none")
+
+
 def normalise_returns(returns: torch.Tensor, eps: float = 1e-8) -> torch.Tensor:
     """(G − mean) / (std + eps) over the batch (population std: one step gives 0, not NaN)."""
     return (returns - returns.mean()) / (returns.std(unbiased=False) + eps)
+
+
+def normalise_per_episode(returns: torch.Tensor, mask: torch.Tensor,
+                          floor: float = 0.01) -> torch.Tensor:
+    """Each episode's (G − mean) / max(std, ``floor``), sample std (1 for a one-step episode).
+
+    :param returns: (M,) the batch's G_t, row-major over the (T, N) ``mask`` (as
+        :class:`~sb3_essgg.common.sequence.type_aliases.EpisodeBatch` holds them).
+    :param mask: (T, N) bool, the valid steps of each of the N episodes.
+    """
+    padded = returns.new_zeros(mask.shape)
+    padded[mask] = returns
+    n = mask.sum(0).to(returns.dtype)
+    mean = padded.sum(0) / n
+    dev = (padded - mean) * mask
+    var = (dev ** 2).sum(0) / (n - 1).clamp(min=1)
+    std = torch.where(n > 1, var.sqrt(), torch.ones_like(var)).clamp(min=floor)
+    return (dev / std)[mask]
+
+
+def check_normalisation(value: bool | str) -> str:
+    """``normalize_returns`` as one of :data:`RETURN_NORMALISATIONS` (``True`` is ``"batch"``,
+    ``False`` ``"none"``)."""
+    if isinstance(value, bool):
+        return "batch" if value else "none"
+    if value not in RETURN_NORMALISATIONS:
+        raise ValueError(f"normalize_returns={value!r}: expected one of "
+                         f"{RETURN_NORMALISATIONS} (or True / False)")
+    return str(value)
 
 
 class REINFORCE(SequenceOnPolicyAlgorithm):
@@ -57,7 +97,9 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
     :param gamma: discount γ of the returns G_t (thesis: 0.99).
     :param ent_coef: entropy bonus (thesis: 0, plain REINFORCE).
     :param max_grad_norm: gradient-norm clip (thesis: 0.5).
-    :param normalize_returns: standardise G over the batch's steps, eq. 8 (thesis: on).
+    :param normalize_returns: ``"batch"`` / ``True`` (standardise G over the batch's steps,
+        eq. 8), ``"episode"`` (within each episode, floor 0.01: the thesis code) or
+        ``"none"`` / ``False`` (see the module docstring).
     :param on_policy: drop the episodes still running when a batch closes, so every batch step
         was acted by the parameters being updated (only matters with more than one env).
     :param stats_window_size: episodes averaged in the ``rollout/*`` logs (SB3's default 100).
@@ -79,7 +121,7 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
     def __init__(self, policy: str | type[SequenceActorPolicy], env: GymEnv | str,
                  learning_rate: float | Schedule = 1e-4, n_episodes: int = 10,
                  gamma: float = 0.99, ent_coef: float = 0.0, max_grad_norm: float = 0.5,
-                 normalize_returns: bool = True, on_policy: bool = True,
+                 normalize_returns: bool | str = True, on_policy: bool = True,
                  stats_window_size: int = 100,
                  tensorboard_log: str | None = None, policy_kwargs: dict[str, Any] | None = None,
                  verbose: int = 0, seed: int | None = None, device: torch.device | str = "auto",
@@ -96,63 +138,46 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
                          supported_action_spaces=(spaces.Discrete, spaces.MultiDiscrete))
         self.n_episodes = int(n_episodes)
         self.normalize_returns = normalize_returns
+        check_normalisation(normalize_returns)
         self.on_policy = bool(on_policy)
         if _init_setup_model:
             self._setup_model()
 
     def _make_buffer(self) -> EpisodeBuffer:
-        return EpisodeBuffer(self.n_episodes, self.observation_space, self.action_space,
-                             device=self.device, gamma=self.gamma, n_envs=self.n_envs,
-                             on_policy=self.on_policy)
+        return self._episode_buffer(self.n_episodes, self.on_policy)
 
     def _collect_rollouts(self, env: VecEnv, callback: BaseCallback,
                           rollout_buffer: EpisodeBuffer, n_rollout_steps: int) -> bool:
         """Step until ``n_episodes`` episodes are complete (``n_rollout_steps`` is ignored)."""
-        assert self._last_obs is not None, "no previous observation"
         if (rollout_buffer.n_envs, rollout_buffer.buffer_size) != (env.num_envs,
                                                                    self.n_episodes):
             # env replaced after loading, or n_episodes changed
             rollout_buffer = self.rollout_buffer = self._make_buffer()
-        self.policy.set_training_mode(False)
-        rollout_buffer.reset()
-        callback.on_rollout_start()
-        state = self._last_seq_state
-        # n_episodes complete, or the training budget spent: the last batch then holds the
-        # episodes completed so far (the progress bar does not run past the total).
-        while not rollout_buffer.full and self.num_timesteps < self._total_timesteps:
-            actions, _, log_probs, entropy, state = self._act(state)
-            actions_np = actions.cpu().numpy()
-            new_obs, rewards, dones, infos = env.step(actions_np)
-            self.num_timesteps += env.num_envs
-            callback.update_locals(locals())
-            if not callback.on_step():
-                return False
-            self._update_info_buffer(infos, dones)
-            rollout_buffer.add(self._last_obs, actions_np, rewards, self._last_episode_starts,
-                               dones, log_probs, entropy)
-            self._last_obs = new_obs
-            self._last_episode_starts = dones
-            self._last_seq_state = state
-        callback.on_rollout_end()
-        return True
+        return self._collect_episodes(env, callback, rollout_buffer)
 
     def evaluate_batch(self, batch: EpisodeBatch) -> tuple[torch.Tensor, torch.Tensor]:
         """The training forward pass: (log_prob (M,), entropy (M,)) of the batch's steps."""
-        zero = self.policy.initial_state(batch.mask.shape[1])
-        _, log_prob, entropy = self.policy.evaluate_actions(
-            batch.observations, batch.actions, zero, batch.episode_starts, mask=batch.mask)
+        _, log_prob, entropy = self._replay_episodes(batch)
         return log_prob, entropy
+
+    def return_weights(self, batch: EpisodeBatch) -> torch.Tensor:
+        """(M,) the Ĝ_t that weight log π in the loss, by ``normalize_returns``."""
+        rule = check_normalisation(self.normalize_returns)
+        if rule == "batch":
+            return normalise_returns(batch.returns)
+        if rule == "episode":
+            return normalise_per_episode(batch.returns, batch.mask)
+        return batch.returns
 
     def train(self) -> None:
         """One gradient step on the batch of complete episodes (dropout on); none when the
         budget ran out before an episode completed."""
         if not self.rollout_buffer.complete:
             return
-        self.policy.set_training_mode(True)
-        self._update_learning_rate(self.policy.optimizer)
+        self._start_update()
         batch = self.rollout_buffer.batch()
         log_prob, entropy = self.evaluate_batch(batch)
-        weights = normalise_returns(batch.returns) if self.normalize_returns else batch.returns
+        weights = self.return_weights(batch)
         policy_loss = -(weights * log_prob).mean()
         entropy_loss = -entropy.mean()
         loss = policy_loss + self.ent_coef * entropy_loss

@@ -99,14 +99,16 @@ DAGGER = {"dagger_states": 40_000, "dagger_iterations": 4, "dagger_beta": 0.5, "
 
 AGENTS: dict[str, AgentSpec] = dict([
     # -- the thesis's 2 × 2 ablation (6.5; Table 2 ρ / β, Table 8 sizes; zoo/thesis.py)
-    _spec("a2c_lstm", "recurrent_a2c", "thesis A2C-LSTM, ρ 0.014, 266k steps",
+    _spec("a2c_lstm", "recurrent_a2c", "thesis A2C-LSTM, ρ 0.014, the thesis code's protocol: "
+          "an update per episode, one softmax over 15 actions, 10,000 episodes",
           _thesis("recurrent_a2c", "lstm")),
-    _spec("a2c_transformer", "recurrent_a2c", "thesis A2C-Transformer, ρ 0.013, 266k steps",
+    _spec("a2c_transformer", "recurrent_a2c", "thesis A2C-Transformer, ρ 0.013, as a2c_lstm",
           _thesis("recurrent_a2c", "transformer")),
-    _spec("reinforce_lstm", "reinforce", "thesis REINFORCE-LSTM, ρ 0.071, 266k steps",
-          _thesis("reinforce", "lstm")),
+    _spec("reinforce_lstm", "reinforce", "thesis REINFORCE-LSTM, ρ 0.071, returns normalised "
+          "per episode, as a2c_lstm", _thesis("reinforce", "lstm")),
     _spec("reinforce_transformer", "reinforce",
-          "thesis REINFORCE-Transformer, ρ 0.037, 266k steps", _thesis("reinforce", "transformer")),
+          "thesis REINFORCE-Transformer, ρ 0.037, as reinforce_lstm",
+          _thesis("reinforce", "transformer")),
     # -- SB3's own algorithms on the padded graphs (zoo/sb3_algos.py)
     _spec("a2c", "a2c", "SB3 A2C + ESSGGExtractor (HGT 256, MLP 2 × 512), ρ 0.014, 100k steps",
           _sb3("a2c")),

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from collections import deque
 from types import ModuleType
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 import torch
@@ -18,7 +18,8 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.utils import obs_as_tensor, safe_mean
 from stable_baselines3.common.vec_env import VecEnv
 
-from sb3_essgg.common.sequence.type_aliases import SeqState
+from sb3_essgg.common.sequence.buffers import EpisodeBuffer
+from sb3_essgg.common.sequence.type_aliases import EpisodeBatch, SeqState
 from sb3_essgg.features.state_memo import acting_memo
 from sb3_essgg.policies import SequenceActorCriticPolicy
 
@@ -30,6 +31,21 @@ POLICY_NAMES = ("SequencePolicy", "MultiInputLstmPolicy", "MultiInputTransformer
 def policy_aliases_of(policies: ModuleType) -> dict[str, type[BasePolicy]]:
     """``policy_aliases`` of an algorithm: the :data:`POLICY_NAMES` of its ``policies.py``."""
     return {name: getattr(policies, name) for name in POLICY_NAMES}
+
+
+class EnvStep(NamedTuple):
+    """One step of every env (leading dimension n_envs): what the policy did and what the envs
+    returned."""
+
+    actions: np.ndarray
+    values: torch.Tensor | None
+    log_probs: torch.Tensor
+    entropy: torch.Tensor
+    state: SeqState  # memory after this step
+    new_obs: Any
+    rewards: np.ndarray
+    dones: np.ndarray
+    infos: list[dict[str, Any]]
 
 
 class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
@@ -75,6 +91,65 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
                           n_rollout_steps: int) -> bool:
         """SB3's ``collect_rollouts``: fill ``rollout_buffer``; False if a callback stopped."""
         raise NotImplementedError
+
+    def _collect_episodes(self, env: VecEnv, callback: BaseCallback,
+                          rollout_buffer: EpisodeBuffer) -> bool:
+        """Step every env until the :class:`EpisodeBuffer` holds its ``buffer_size`` complete
+        episodes, or the training budget is spent (the last batch then holds the episodes
+        completed so far, so the progress bar does not run past the total)."""
+        assert self._last_obs is not None, "no previous observation"
+        self.policy.set_training_mode(False)
+        rollout_buffer.reset()
+        callback.on_rollout_start()
+        state = self._last_seq_state
+        while not rollout_buffer.full and self.num_timesteps < self._total_timesteps:
+            step = self._step_envs(env, callback, state)
+            if step is None:
+                return False
+            rollout_buffer.add(self._last_obs, step.actions, step.rewards,
+                               self._last_episode_starts, step.dones, step.log_probs,
+                               step.entropy)
+            state = self._advance(step)
+        callback.on_rollout_end()
+        return True
+
+    def _step_envs(self, env: VecEnv, callback: BaseCallback, state: SeqState) -> EnvStep | None:
+        """Act on the last observations, step every env, count the steps and run the callback
+        (which sees this step's ``dones``, ``infos``, ``rewards``, …); None if it stopped
+        training."""
+        actions, values, log_probs, entropy, state = self._act(state)
+        actions_np = actions.cpu().numpy()
+        new_obs, rewards, dones, infos = env.step(actions_np)
+        self.num_timesteps += env.num_envs
+        callback.update_locals(locals())
+        if not callback.on_step():
+            return None
+        self._update_info_buffer(infos, dones)
+        return EnvStep(actions_np, values, log_probs, entropy, state, new_obs, rewards, dones,
+                       infos)
+
+    def _advance(self, step: EnvStep) -> SeqState:
+        """Make ``step``'s observations, episode starts and memory the last ones; its memory."""
+        self._last_obs = step.new_obs
+        self._last_episode_starts = step.dones
+        self._last_seq_state = step.state
+        return step.state
+
+    def _episode_buffer(self, n_episodes: int, on_policy: bool = True) -> EpisodeBuffer:
+        """An :class:`EpisodeBuffer` of ``n_episodes`` complete episodes for this model's
+        spaces, device, γ and envs."""
+        return EpisodeBuffer(n_episodes, self.observation_space, self.action_space,
+                             device=self.device, gamma=self.gamma, n_envs=self.n_envs,
+                             on_policy=on_policy)
+
+    def _replay_episodes(self, batch: EpisodeBatch
+                         ) -> tuple[torch.Tensor | None, torch.Tensor, torch.Tensor]:
+        """The training forward pass over a batch of whole episodes, each from zero memory:
+        (values (M,) or ``None`` without a critic, log_prob (M,), entropy (M,))."""
+        zero = self.policy.initial_state(batch.mask.shape[1])
+        values, log_prob, entropy = self.policy.evaluate_actions(
+            batch.observations, batch.actions, zero, batch.episode_starts, mask=batch.mask)
+        return (None if values is None else values.flatten()), log_prob, entropy
 
     def _act(self, state: Any) -> tuple[torch.Tensor, ...]:
         """Policy on the last observations, no grad: ``(actions, values, log_probs, entropy,
@@ -158,6 +233,11 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_last_seq_state", "_recall_buffer",
                 "_steps_buffer"]
+
+    def _start_update(self) -> None:
+        """Training mode (dropout on) and this update's learning rate, before the replay."""
+        self.policy.set_training_mode(True)
+        self._update_learning_rate(self.policy.optimizer)
 
     def _clip_and_step(self, loss: torch.Tensor) -> float:
         """Backward, clip the gradient norm to ``max_grad_norm``, step; returns the norm."""

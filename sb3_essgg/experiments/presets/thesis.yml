@@ -1,17 +1,22 @@
-# Thesis chapter 7: the 2×2 ablation (A2C / REINFORCE × LSTM / Transformer), 10 seeds each.
-# Protocol of 7.2: 1000 macro-episodes of the ten training kitchens (≈ 266k steps, scenes in
-# cycles, single worker), Table 2 ρ / β and Table 8 sizes (sb3_essgg.zoo.thesis), frozen
-# ResNet18 features cached per pose; evaluation on FloorPlan13–15 with 100 macro-episodes
-# (300 episodes), stochastic policy; the train table averages the last 200 training episodes.
-description: thesis protocol, 4 agents x 10 seeds
+# Thesis chapter 7: the 2×2 ablation (A2C / REINFORCE × LSTM / Transformer), 10 seeds each, on
+# the thesis code's protocol (sb3_essgg.zoo.thesis): the thesis's visibility on every kitchen,
+# one update after every episode (A2C: Monte-Carlo returns, the cap as the end; REINFORCE:
+# returns normalised within the episode), one softmax over the 15 actions, the ten training
+# kitchens in a fixed order, a single worker, 1000 macro-episodes = 10,000 episodes (400k env
+# steps only cap them), Table 2 rho / beta and Table 8 sizes. Exact with
+# --imitation-warm-start ENCODER.pt (the encoder of imitation.pretrain, thesis 6.4.2).
+# Graph-only (vision none): the thesis fine-tunes an ImageNet ResNet18, whose weights cannot be
+# downloaded here; with them in the torch hub cache, vision: cached adds frozen features.
+# Evaluation as the thesis: 100 macro-episodes (300 episodes) per split, stochastic policy; the
+# train table averages the last 2000 training episodes (its last 200 macro-episodes).
+description: the thesis protocol, 4 agents x 10 seeds x 10,000 episodes
 agents: [a2c_lstm, a2c_transformer, reinforce_lstm, reinforce_transformer]
 seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-timesteps: 266000
+timesteps: 400000
+episodes: 10000
 visibility_update: [every_step]
-# vision cached: the first run renders every pose of the 13 kitchens and encodes it with
-# ResNet18 (~15 min on 2 cores), with random weights unless torchvision's ImageNet file is in
-# the torch hub cache (a warning says so); vision none skips the image stream.
-vision: cached
+visibility: thesis
+vision: none
 save_freq: 20000
 overrides: {}
 eval:
@@ -19,4 +24,4 @@ eval:
   max_steps: 40
   splits: [train, test]
   deterministic: false
-  train_window: 200
+  train_window: 2000
