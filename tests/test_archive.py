@@ -61,3 +61,32 @@ def test_archives_of_two_folders_merge_and_unfinished_runs_stay_out(tmp_path, pr
 def test_archive_refuses_a_folder_that_is_no_experiment(tmp_path):
     with pytest.raises(FileNotFoundError, match="no invocations.jsonl: not an experiment"):
         archive.archive(tmp_path, tmp_path / "archive")
+
+
+def _snapshot(folder):
+    return {p.relative_to(folder): p.read_bytes() for p in folder.rglob("*") if p.is_file()}
+
+
+def test_archive_never_replaces_a_run_with_other_settings(tmp_path, preset, no_training):
+    out, dest = tmp_path / "out", tmp_path / "archive"
+    run_main(out, preset)
+    archive.main([str(out), str(dest)])
+    before = _snapshot(dest)
+    record = out / "runs" / RUN / "result.json"
+    result = json.loads(record.read_text())
+    old_hash, result["hash"] = result["hash"], "f" * 64  # the run trained on since, say
+    record.write_text(json.dumps(result))
+    with pytest.raises(archive.RunSettingsError) as err:
+        archive.main([str(out), str(dest)])
+    message = str(err.value)
+    assert "\n" not in message
+    for part in (f"runs/{RUN}", old_hash[:12], "f" * 12, "nothing was copied",
+                 "archive into another folder", "--replace"):
+        assert part in message
+    assert _snapshot(dest) == before  # byte-identical: nothing replaced, nothing merged
+    done = archive.main([str(out), str(dest), "--replace"])
+    assert done["moved"] == [f"replaced/runs-{RUN}-1"]
+    kept = dest / "replaced" / f"runs-{RUN}-1"
+    assert json.loads((kept / "result.json").read_text())["hash"] == old_hash
+    assert json.loads((dest / "runs" / RUN / "result.json").read_text())["hash"] == "f" * 64
+    archive.main([str(out), str(dest)])  # same settings again: replaced as before, no refusal

@@ -13,8 +13,13 @@ TensorBoard logs, the settings and result records, the trajectory images. Then
 archives of several folders (other seeds, other machines) merge into one report.
 
 Unfinished runs are not copied: without their checkpoints they could not resume (they are
-listed, to rerun in ``OUT``). A folder already in ``DEST`` is replaced whole, through a
-temporary copy and renames, so an interrupted archive leaves each folder old or new, never half.
+listed, to rerun in ``OUT``). A folder already in ``DEST`` with the same settings hash (of its
+``result.json`` / ``done.json``) is replaced whole, through a temporary copy and renames, so an
+interrupted archive leaves each folder old or new, never half. One with another settings hash
+(e.g. the run was extended since) is never replaced: the archive refuses before copying
+anything, naming each such folder and both hashes, unless ``--replace``, which first moves the
+archived folder to ``DEST/replaced/<kind>-<name>-<n>/`` (both are kept; the report reads
+``runs/`` and ``baselines/`` only).
 """
 
 from __future__ import annotations
@@ -25,7 +30,8 @@ import sys
 from pathlib import Path
 
 from sb3_essgg.experiments.invocations import FILE
-from sb3_essgg.io import atomic_write_text
+from sb3_essgg.experiments.specs import RunSettingsError
+from sb3_essgg.io import atomic_write_text, read_json
 
 #: Suffixes and names of the files an archive leaves out: what the report never reads.
 MODEL_SUFFIXES = (".zip", ".pkl", ".pt", ".pth")
@@ -86,11 +92,47 @@ def _merge_invocations(out: Path, dest: Path) -> int:
     return len(new)
 
 
-def archive(out: Path, dest: Path) -> dict[str, list[str]]:
+def _record_hash(folder: Path, record: str) -> str:
+    """The settings hash in ``folder``'s finished record ("" when it records none)."""
+    data = read_json(folder / record, "finished record",
+                     "rerun the runner (experiment folder) or delete the folder and archive "
+                     "again (archive)")
+    return str(data.get("hash", "")) if isinstance(data, dict) else ""
+
+
+def _conflicts(finished: list[tuple[Path, Path, str]]) -> dict[Path, str]:
+    """{archived folder: why} for each whose settings hash differs from the incoming one's."""
+    found = {}
+    for src, dst, record in finished:
+        if dst.exists():
+            old = _record_hash(dst, record) if (dst / record).is_file() else "none"
+            new = _record_hash(src, record)
+            if old != new:
+                found[dst] = (f"{str(dst)!r} holds a run with other settings (hash "
+                              f"{old[:12]}, {str(src)!r} has {new[:12]})")
+    return found
+
+
+def _move_aside(dst: Path, dest: Path) -> Path:
+    """Move the archived folder ``dst`` to ``dest/replaced/<kind>-<name>-<n>``."""
+    n = 1
+    while (aside := dest / "replaced" / f"{dst.parent.name}-{dst.name}-{n}").exists():
+        n += 1
+    aside.parent.mkdir(parents=True, exist_ok=True)
+    dst.rename(aside)
+    return aside
+
+
+def archive(out: Path, dest: Path, replace: bool = False) -> dict[str, list[str]]:
     """Copy ``out``'s finished runs and baselines and its invocation log into ``dest``.
 
+    A folder of ``dest`` with another settings hash than the incoming one is a
+    :class:`RunSettingsError` before anything is copied, unless ``replace`` (moved to
+    ``dest/replaced/``, module docstring).
+
     Returns:
-        ``{"copied": [...], "unfinished": [...]}``: folder names relative to ``out``.
+        ``{"copied": [...], "unfinished": [...], "moved": [...]}``: folder names relative to
+        ``out`` (``moved``: where the replaced ones went, relative to ``dest``).
     """
     out, dest = Path(out), Path(dest)
     if not (out / FILE).exists():
@@ -98,16 +140,26 @@ def archive(out: Path, dest: Path) -> dict[str, list[str]]:
                                 f"runner (python -m sb3_essgg.experiments.ablation --out)")
     if out.resolve() == dest.resolve():
         raise ValueError(f"{dest}: the archive must be another folder than the experiment")
-    done: dict[str, list[str]] = {"copied": [], "unfinished": []}
+    done: dict[str, list[str]] = {"copied": [], "unfinished": [], "moved": []}
+    finished = []
     for kind, record in FINISHED:
         for folder in sorted(p for p in (out / kind).glob("*") if p.is_dir()):
-            name = f"{kind}/{folder.name}"
-            if not (folder / record).exists():
-                done["unfinished"].append(name)
-                continue
-            (dest / kind).mkdir(parents=True, exist_ok=True)
-            _replace_folder(folder, dest / kind / folder.name, out)
-            done["copied"].append(name)
+            if (folder / record).exists():
+                finished.append((folder, dest / kind / folder.name, record))
+            else:
+                done["unfinished"].append(f"{kind}/{folder.name}")
+    conflicts = _conflicts(finished)
+    if conflicts and not replace:
+        raise RunSettingsError(
+            f"archive {str(dest)!r}: {'; '.join(conflicts.values())}; nothing was copied: "
+            "archive into another folder, or --replace to move the archived folder(s) to "
+            f"{str(dest / 'replaced')!r} and keep both")
+    for folder, dst, _ in finished:
+        if dst in conflicts:
+            done["moved"].append(str(_move_aside(dst, dest).relative_to(dest)))
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        _replace_folder(folder, dst, out)
+        done["copied"].append(f"{dst.parent.name}/{folder.name}")
     _merge_invocations(out, dest)
     return done
 
@@ -118,8 +170,13 @@ def main(argv: list[str] | None = None) -> dict[str, list[str]]:
                                             "without their checkpoints, for a later report.")
     p.add_argument("out", type=Path, help="the experiment folder (--out of the runner)")
     p.add_argument("dest", type=Path, help="the archive (created, or merged into)")
+    p.add_argument("--replace", action="store_true",
+                   help="move archived folders with other settings to DEST/replaced/ "
+                        "instead of refusing")
     args = p.parse_args(argv)
-    done = archive(args.out, args.dest)
+    done = archive(args.out, args.dest, args.replace)
+    for aside in done["moved"]:
+        print(f"moved the archived folder with other settings to {args.dest / aside}")
     print(f"archived {len(done['copied'])} folders of {args.out} into {args.dest}")
     for name in done["unfinished"]:
         print(f"not finished, left out: {name} (rerun the runner on {args.out})",
