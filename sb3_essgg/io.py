@@ -15,6 +15,12 @@ raised as the schema's own exception type and name the file, the field and what 
 read back: a file that exists but does not parse (truncated, hand-edited, not text) raises
 :class:`CorruptFileError` naming the file, what it is and what to do, instead of a bare
 ``JSONDecodeError`` / ``UnicodeDecodeError`` / ``ParserError`` that names nothing.
+
+Append-only logs (one JSON record a line) are written with :func:`append_line` and read with
+:func:`read_jsonl`: a record always starts on a fresh line (a file cut mid-line gets its
+newline first, so the next record is not glued onto the torn one), and a reader skips a line
+that does not parse with a warning naming the file and the line number, keeping every other
+record.
 """
 
 from __future__ import annotations
@@ -23,6 +29,7 @@ import json
 import os
 import pickle
 import tempfile
+import warnings
 import zipfile
 import zlib
 from collections.abc import Callable, Iterator, Mapping
@@ -68,6 +75,49 @@ def read_file(path: PathLike, load: Callable[[Path], T], what: str, fix: str) ->
 def read_json(path: PathLike, what: str, fix: str) -> Any:
     """The JSON value in ``path`` (UTF-8), through :func:`read_file`."""
     return read_file(path, lambda p: json.loads(p.read_text(encoding="utf-8")), what, fix)
+
+
+def append_line(path: PathLike, line: str) -> None:
+    """Append ``line`` (one record, no newline inside) to ``path`` as one ``O_APPEND`` write,
+    on a fresh line: when the file does not end in a newline (a torn last record) one goes
+    first. Not temp file + rename: several processes may append at once, and a rename would
+    drop one's record (two writers that both find the file torn leave a blank line, which
+    readers skip)."""
+    if "\n" in line:
+        raise ValueError(f"append_line {str(path)!r}: a record is one line, got a newline in it")
+    fd = os.open(path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        size = os.fstat(fd).st_size
+        torn = size > 0 and os.pread(fd, 1, size - 1) != b"\n"
+        os.write(fd, (b"\n" if torn else b"") + line.encode("utf-8") + b"\n")
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def read_jsonl(path: PathLike, what: str) -> list[dict[str, Any]]:
+    """The records (JSON objects) of the append-only log ``path``, one a line, in order; blank
+    lines are skipped, and so is a line that is no JSON object (a torn write), with a warning naming
+    ``what``, the file and the line number. A file that is not text is a
+    :class:`CorruptFileError`."""
+    def parse(p: Path) -> list[dict[str, Any]]:
+        records = []
+        for number, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1):
+            if not line.strip():
+                continue
+            try:
+                record = json.loads(line)
+                if not isinstance(record, dict):
+                    raise ValueError(f"a JSON {type(record).__name__}, not an object")
+            except ValueError as exc:
+                warnings.warn(f"{what} {str(p)!r} line {number} is torn or corrupt "
+                              f"({exc}); skipped, the other records are kept", stacklevel=2)
+                continue
+            records.append(record)
+        return records
+
+    return read_file(path, parse, what, "it is an append-only log: move it aside to start "
+                                        "a new one")
 
 
 @contextmanager

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 
 import numpy as np
@@ -9,10 +10,12 @@ import pytest
 
 from sb3_essgg.io import (
     NpzSchema,
+    append_line,
     atomic_open,
     atomic_savez,
     atomic_write_json,
     atomic_write_text,
+    read_jsonl,
 )
 
 
@@ -98,3 +101,24 @@ def test_fresh_dir_never_names_a_folder_with_files(tmp_path):
     (tmp_path / "eval-2" / "x").write_text("")
     (tmp_path / "eval-3").write_text("a file, not a folder")
     assert fresh_dir(out) == tmp_path / "eval-4"
+
+
+def test_an_append_after_a_torn_line_starts_a_fresh_line_and_readers_skip_the_torn_one(
+        tmp_path):
+    log = tmp_path / "log.jsonl"
+    append_line(log, json.dumps({"n": 1}))
+    append_line(log, json.dumps({"n": 2}))
+    whole = log.read_bytes()
+    log.write_bytes(whole[:-5])  # the second record cut mid-line
+    torn = log.read_bytes()
+    append_line(log, json.dumps({"n": 3}))
+    assert log.read_bytes() == torn + b'\n{"n": 3}\n'  # nothing before it rewritten or glued
+    with pytest.warns(UserWarning) as caught:
+        records = read_jsonl(log, "test log")
+    assert records == [{"n": 1}, {"n": 3}]
+    assert [str(w.message).split(" (")[0] for w in caught] == [
+        f"test log '{log}' line 2 is torn or corrupt"]
+    assert "skipped, the other records are kept" in str(caught[0].message)
+    with pytest.raises(ValueError, match="a record is one line"):
+        append_line(log, "a\nb")
+    assert log.read_bytes() == torn + b'\n{"n": 3}\n'

@@ -270,6 +270,20 @@ def test_each_invocation_appends_its_record(tmp_path, preset, no_training):
     assert first["plan"][RUN] == recorded
 
 
+def test_an_invocation_after_a_torn_log_line_keeps_its_own_record(tmp_path, preset,
+                                                                  no_training):
+    out = tmp_path / "out"
+    run_main(out, preset)
+    log = out / "invocations.jsonl"
+    log.write_bytes(log.read_bytes()[:-20])  # killed mid-append
+    torn = log.read_bytes()
+    run_main(out, preset, "--seeds", "3")
+    assert log.read_bytes().startswith(torn + b"\n")  # the torn line kept as it was
+    with pytest.warns(UserWarning, match=rf"invocation log '{log}' line 1 is torn or corrupt"):
+        (record,) = read_invocations(out)
+    assert record["seeds"] == [3]
+
+
 def test_report_writes_its_manifest_and_prints_the_verdicts(tmp_path, preset, no_training,
                                                             capsys):
     out = tmp_path / "out"

@@ -12,14 +12,13 @@ against the latest invocation's plan.
 from __future__ import annotations
 
 import json
-import os
 import subprocess
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
 from sb3_essgg.experiments.identity import canonical_json, settings_hash
-from sb3_essgg.io import read_file
+from sb3_essgg.io import append_line, read_jsonl
 
 FILE = "invocations.jsonl"
 
@@ -47,34 +46,16 @@ def append_invocation(out: Path, argv: list[str], preset_name: str, preset: dict
               "preset_name": preset_name, "preset": json.loads(canonical_json(preset)),
               "seeds": list(preset["seeds"]), "shard": shard, "commit": git_commit(),
               "plan": plan, "hash": settings_hash(plan)}
-    line = (json.dumps(record, sort_keys=True) + "\n").encode("utf-8")
-    # One O_APPEND write, not temp file + rename: shard jobs of a job array append to the same
-    # file at once, and a rename would drop the record of one of them.
-    fd = os.open(out / FILE, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
-    try:
-        os.write(fd, line)
-        os.fsync(fd)
-    finally:
-        os.close(fd)
+    # shard jobs of a job array append to the same file at once (sb3_essgg.io.append_line)
+    append_line(out / FILE, json.dumps(record, sort_keys=True))
     return record
 
 
-def _parse_lines(path: Path) -> list[dict[str, Any]]:
-    records = []
-    for number, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
-        if line.strip():
-            try:
-                records.append(json.loads(line))
-            except ValueError as exc:
-                raise ValueError(f"line {number}: {exc}") from exc
-    return records
-
-
 def read_invocations(out: Path) -> list[dict[str, Any]]:
-    """The records of ``out/invocations.jsonl``, oldest first ([] if there is none)."""
+    """The records of ``out/invocations.jsonl``, oldest first ([] if there is none); a torn
+    line is skipped with a warning (:func:`sb3_essgg.io.read_jsonl`)."""
     path = Path(out) / FILE
     if not path.is_file():
         return []
-    return read_file(path, _parse_lines, "invocation log",
-                     "remove the broken line (each line is one invocation) and rerun")
+    return read_jsonl(path, "invocation log")
 
