@@ -45,6 +45,7 @@ from typing import Any
 import yaml
 from tqdm import tqdm
 
+from sb3_essgg.arguments import count
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.experiments.baselines import BaselineSpec
 from sb3_essgg.experiments.invocations import append_invocation
@@ -182,7 +183,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--visibility-update", nargs="+", choices=VISIBILITY_MODES)
     p.add_argument("--imitation-warm-start", metavar="ENCODER_PT",
                    help="start every run's extractor from this encoder.pt (thesis 6.4.2)")
-    p.add_argument("--workers", type=int, default=1, help="local worker processes")
+    p.add_argument("--workers", type=count, default=1, help="local worker processes")
     p.add_argument("--backend", choices=("local", "ray"), default="local")
     p.add_argument("--address", help="Ray cluster address (e.g. auto or HOST:6379); default: "
                    "$RAY_ADDRESS, else start a local one")
@@ -251,8 +252,6 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         preset = _settings(args)
     except PresetError as err:
         raise SystemExit(f"error: {err}") from err
-    if args.workers < 1:
-        raise SystemExit(f"--workers {args.workers}: expected ≥ 1")
     if args.imitation_warm_start and not Path(args.imitation_warm_start).is_file():
         raise SystemExit(f"--imitation-warm-start {args.imitation_warm_start!r}: no such file")
     args.out.mkdir(parents=True, exist_ok=True)

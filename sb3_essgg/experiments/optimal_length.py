@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Iterable, Sequence
+from numbers import Real
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +31,7 @@ import pandas as pd
 
 from sb3_essgg import ENV_ID
 from sb3_essgg.agents import FrontierExplorerAgent, RandomWalkAgent
+from sb3_essgg.arguments import count, index, number
 from sb3_essgg.experiments.episodes import run_episodes
 from sb3_essgg.io import atomic_open
 
@@ -65,10 +67,13 @@ def best_lengths(returns: np.ndarray, lengths: np.ndarray, rhos: Iterable[float]
                  ) -> pd.DataFrame:
     """Per ρ: ``best_fixed_length`` (k maximising the mean of G_k − ρ·min(k, L)),
     ``mean_return_at_best``, ``mean_best_stop`` (mean over episodes of each one's own best k)
-    and ``return_at_full_length`` (the mean at k = T)."""
+    and ``return_at_full_length`` (the mean at k = T). A ρ that is not a finite number ≥ 0
+    is a ValueError naming it."""
     k = np.arange(returns.shape[1])
     rows = []
     for rho in rhos:
+        if isinstance(rho, bool) or not isinstance(rho, Real) or not np.isfinite(rho) or rho < 0:
+            raise ValueError(f"rho {rho!r}: expected a finite number ≥ 0 (a step cost)")
         value = returns - rho * np.minimum(k[None, :], lengths[:, None])
         mean = value.mean(axis=0)
         rows.append({"rho": float(rho), "best_fixed_length": int(mean.argmax()),
@@ -98,16 +103,14 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--agents", nargs="+", choices=AGENTS, default=list(AGENTS))
-    p.add_argument("--rho", nargs="+", type=float,
-                   help="step costs (default: Table 2's four)")
+    p.add_argument("--rho", nargs="+", type=number(float, low=0),
+                   help="step costs, finite and ≥ 0 (default: Table 2's four)")
     p.add_argument("--scenes", default="train")
-    p.add_argument("--episodes", type=int, default=100)
-    p.add_argument("--max-steps", type=int, default=40)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--episodes", type=count, default=100)
+    p.add_argument("--max-steps", type=count, default=40)
+    p.add_argument("--seed", type=index, default=0)
     p.add_argument("--out", type=Path, help="also write the table as CSV")
     args = p.parse_args(argv)
-    if args.episodes < 1 or args.max_steps < 1:
-        p.error("--episodes and --max-steps: expected integers ≥ 1")
     table2 = {rho: f"{algo}-{core}" for (algo, core), rho in STEP_PENALTY.items()}
     rhos = args.rho or sorted(table2)
     table = pd.concat([measure(a, rhos, args.scenes, args.episodes, args.max_steps, args.seed)

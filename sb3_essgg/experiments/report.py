@@ -53,6 +53,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from sb3_essgg.arguments import number  # noqa: E402
 from sb3_essgg.experiments.curve import (  # noqa: E402
     chosen_on_train,
     collect_curves,
@@ -386,7 +387,8 @@ def main(argv: list[str] | None = None) -> Path:
     p = argparse.ArgumentParser(prog="python -m sb3_essgg.experiments.report",
                                 description="Tables, verdicts and figures of an experiment.")
     p.add_argument("out", type=Path, help="the experiment folder (--out of the runner)")
-    p.add_argument("--select-max-steps", type=float, metavar="STEPS",
+    p.add_argument("--select-max-steps", type=number(float, low=0, low_open=True),
+                   metavar="STEPS",
                    help="the checkpoint chosen on the train kitchens must have at most this "
                         "mean length there (e.g. a target's step budget); default: any")
     args = p.parse_args(argv)

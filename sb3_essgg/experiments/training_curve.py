@@ -20,6 +20,7 @@ import numpy as np
 import pandas as pd
 from stable_baselines3.common.monitor import load_results
 
+from sb3_essgg.arguments import count, index
 from sb3_essgg.checkpoints import experiment_dir
 from sb3_essgg.experiments.plots import finish_step_axes, mean_band, save_figure
 
@@ -62,13 +63,11 @@ def main(argv: list[str] | None = None) -> Path:
                                 description=__doc__.split("\n\n")[0])
     p.add_argument("-f", "--folder", default="logs", help="zoo log folder")
     p.add_argument("--algo", required=True)
-    p.add_argument("--exp-id", type=int, nargs="+", default=[0],
+    p.add_argument("--exp-id", type=index, nargs="+", default=[0],
                    help="experiment ids (0: the latest)")
-    p.add_argument("--window", type=int, default=100, help="episodes per rolling mean")
+    p.add_argument("--window", type=count, default=100, help="episodes per rolling mean")
     p.add_argument("--out", type=Path, required=True, help="the PNG to write")
     args = p.parse_args(argv)
-    if args.window < 1:
-        p.error(f"--window {args.window}: expected ≥ 1")
     runs = {}
     for exp_id in args.exp_id:
         run = experiment_dir(args.folder, args.algo, exp_id)
