@@ -284,6 +284,30 @@ def test_an_invocation_after_a_torn_log_line_keeps_its_own_record(tmp_path, pres
     assert record["seeds"] == [3]
 
 
+@pytest.mark.parametrize("log", ["missing", "empty"])
+def test_a_report_without_invocation_records_says_provenance_unknown(tmp_path, preset,
+                                                                     no_training, capsys, log):
+    out = tmp_path / "out"
+    run_main(out, preset)
+    write_report(out)
+    results = (out / "report" / "results.csv").read_bytes()
+    path = out / "invocations.jsonl"
+    path.unlink() if log == "missing" else path.write_bytes(b"")
+    capsys.readouterr()
+    write_report(out)
+    state = "is missing" if log == "missing" else "holds no readable record"
+    warning = f"warning: invocation log '{path}' {state}: provenance unknown"
+    assert [line for line in capsys.readouterr().err.splitlines()
+            if "invocation log" in line][0].startswith(warning)
+    assert f"invocation log '{path}' {state}: provenance unknown" in \
+        (out / "report" / "report.md").read_text()
+    manifest = json.loads((out / "report" / "manifest.json").read_text())
+    assert manifest["commit"] == manifest["preset"] == "provenance unknown"
+    assert manifest["last_invocation"] == manifest["first_invocation"] == "provenance unknown"
+    assert manifest["commands"] == [] and manifest["commits"] == []
+    assert (out / "report" / "results.csv").read_bytes() == results  # no run lost
+
+
 def test_report_writes_its_manifest_and_prints_the_verdicts(tmp_path, preset, no_training,
                                                             capsys):
     out = tmp_path / "out"

@@ -19,7 +19,7 @@ from typing import Any
 import pandas as pd
 
 from sb3_essgg.experiments.episodes import check_table
-from sb3_essgg.experiments.invocations import read_invocations
+from sb3_essgg.experiments.invocations import read_invocations, unrecorded
 from sb3_essgg.io import CorruptFileError, read_json
 
 RERUN = "rerun the ablation runner with the same options to recompute it"
@@ -84,6 +84,8 @@ def inventory(out: Path) -> Inventory:
     out = Path(out)
     inv = Inventory()
     plan = planned(out)
+    if plan is None:
+        inv.problems.append(unrecorded(out))
     inv.runs = _records(out, "runs/*/result.json", "run record", plan, inv)
     inv.baselines = _records(out, "baselines/*/done.json", "baselines record", plan, inv)
     for rec in inv.runs:

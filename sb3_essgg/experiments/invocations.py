@@ -21,6 +21,8 @@ from sb3_essgg.experiments.identity import canonical_json, settings_hash
 from sb3_essgg.io import append_line, read_jsonl
 
 FILE = "invocations.jsonl"
+#: What a report records for the commit, preset and times when no invocation is recorded.
+UNKNOWN = "provenance unknown"
 
 
 def git_commit() -> dict[str, Any] | None:
@@ -59,3 +61,12 @@ def read_invocations(out: Path) -> list[dict[str, Any]]:
         return []
     return read_jsonl(path, "invocation log")
 
+
+
+def unrecorded(out: Path) -> str:
+    """The warning for an experiment folder whose invocation log holds no readable record."""
+    path = Path(out) / FILE
+    state = "is missing" if not path.is_file() else "holds no readable record"
+    return (f"invocation log {str(path)!r} {state}: {UNKNOWN} (the commit, commands and "
+            "preset the runs were made with are not recorded); keep the experiment's "
+            f"{FILE} beside its runs (archive copies it)")

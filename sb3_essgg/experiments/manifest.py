@@ -23,7 +23,7 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from sb3_essgg.experiments.invocations import read_invocations
+from sb3_essgg.experiments.invocations import UNKNOWN, read_invocations
 from sb3_essgg.experiments.specs import WORKER_THREADS
 from sb3_essgg.io import atomic_write_json
 
@@ -63,7 +63,9 @@ def write_manifest(out: Path, report_dir: Path, seeds: list[int],
                    report_argv: list[str]) -> Path:
     """Write ``report_dir/manifest.json`` for the experiment folder ``out`` (module doc)."""
     invocations = read_invocations(out)
-    latest = invocations[-1] if invocations else {}
+    # without a record, the fields it gives say so (the report warns, inventory.unrecorded)
+    latest = invocations[-1] if invocations else dict.fromkeys(
+        ("commit", "preset_name", "preset", "time"), UNKNOWN)
     commits = []
     for record in invocations:
         if record.get("commit") not in commits:
@@ -74,7 +76,7 @@ def write_manifest(out: Path, report_dir: Path, seeds: list[int],
         "report_command": f"{REPORT} {shlex.join(report_argv)}",
         "preset_name": latest.get("preset_name"), "preset": latest.get("preset"),
         "seeds": sorted(seeds),
-        "first_invocation": invocations[0]["time"] if invocations else None,
+        "first_invocation": invocations[0]["time"] if invocations else UNKNOWN,
         "last_invocation": latest.get("time"),
         "date": datetime.now(UTC).isoformat(timespec="seconds"),
         "machine": machine(),
