@@ -21,10 +21,17 @@ Append-only logs (one JSON record a line) are written with :func:`append_line` a
 newline first, so the next record is not glued onto the torn one), and a reader skips a line
 that does not parse with a warning naming the file and the line number, keeping every other
 record.
+
+:func:`read_monitor_csv` reads SB3's Monitor CSVs, written a row at a time by a process that
+may be killed mid-row: a last row without its line end is torn and dropped with a warning (the
+rows before it are kept); a row in the middle that does not fit the header is a
+:class:`CorruptFileError` naming the file and the line.
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import os
 import pickle
@@ -36,9 +43,12 @@ from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import IO, Any, TypeVar
+from typing import IO, TYPE_CHECKING, Any, TypeVar
 
 import numpy as np
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 PathLike = str | os.PathLike
 T = TypeVar("T")
@@ -118,6 +128,39 @@ def read_jsonl(path: PathLike, what: str) -> list[dict[str, Any]]:
 
     return read_file(path, parse, what, "it is an append-only log: move it aside to start "
                                         "a new one")
+
+
+def _monitor_rows(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """(the rows without a torn last one, the JSON header) of a Monitor CSV."""
+    import pandas as pd
+
+    text = path.read_text(encoding="utf-8")
+    first, _, body = text.partition("\n")
+    if not first.startswith("#"):
+        raise ValueError("the first line is not the Monitor's '#{...}' header")
+    header = json.loads(first[1:])
+    float(header["t_start"])  # what readers of several envs' files align their times by
+    lines = body.splitlines(keepends=True)
+    if lines and not lines[-1].endswith(("\n", "\r")):
+        warnings.warn(f"Monitor CSV {str(path)!r} line {len(lines) + 1}: the last row is torn "
+                      f"(cut mid-write: {lines[-1]!r}); dropped, the {max(len(lines) - 2, 0)} "
+                      "rows before it are kept", stacklevel=4)
+        lines = lines[:-1]
+    rows = list(csv.reader(lines))
+    for number, row in enumerate(rows[1:], 3):
+        try:
+            if len(row) != len(rows[0]):
+                raise ValueError(f"{len(row)} fields, the header has {len(rows[0])}")
+            [float(v) for v in row]
+        except ValueError as exc:
+            raise ValueError(f"line {number}: {exc}: {','.join(row)!r}") from None
+    return pd.read_csv(io.StringIO("".join(lines))), header
+
+
+def read_monitor_csv(path: PathLike, fix: str) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """(the episodes, the JSON header: ``t_start``, …) of the Monitor CSV ``path`` (module
+    docstring: a torn last row is dropped with a warning); ``fix`` ends error messages."""
+    return read_file(path, _monitor_rows, "Monitor CSV", fix)
 
 
 @contextmanager

@@ -308,6 +308,20 @@ def test_a_report_without_invocation_records_says_provenance_unknown(tmp_path, p
     assert (out / "report" / "results.csv").read_bytes() == results  # no run lost
 
 
+def test_a_torn_last_monitor_row_is_left_out_of_the_training_log(tmp_path, preset,
+                                                                 no_training):
+    out = tmp_path / "out"
+    run_main(out, preset)
+    run_dir = out / "runs" / RUN
+    whole = runs.train_log(run_dir)
+    (monitor,) = run_dir.glob("logs/*/*/0.monitor.csv")
+    monitor.write_bytes(monitor.read_bytes()[:-3])
+    with pytest.warns(UserWarning, match=rf"Monitor CSV '{monitor}' line \d+: the last row is "
+                                         "torn"):
+        log = runs.train_log(run_dir)
+    pd.testing.assert_frame_equal(log, whole.iloc[:-1])
+
+
 def test_report_writes_its_manifest_and_prints_the_verdicts(tmp_path, preset, no_training,
                                                             capsys):
     out = tmp_path / "out"

@@ -59,7 +59,7 @@ from sb3_essgg.experiments.specs import (
     curve_hash,
     table_hash,
 )
-from sb3_essgg.io import atomic_write_json, atomic_write_text, read_file, read_json
+from sb3_essgg.io import atomic_write_json, atomic_write_text, read_json, read_monitor_csv
 from sb3_essgg.metrics import mean_and_ci
 from sb3_essgg.scenes import SYMMETRIC_SPLITS
 from sb3_essgg.zoo.registry import agent_spec
@@ -201,9 +201,8 @@ def train_log(run_dir: Path) -> pd.DataFrame:
     with several envs: the episodes still running are not counted)."""
     frames = []
     for seg in _read_progress(run_dir)["segments"]:
-        parts = [read_file(path, lambda p: pd.read_csv(p, skiprows=1), "Monitor CSV",
-                           f"training episodes are lost: delete the run folder "
-                           f"{str(run_dir)!r} to retrain the run")
+        parts = [read_monitor_csv(path, f"training episodes are lost: delete the run folder "
+                                        f"{str(run_dir)!r} to retrain the run")[0]
                  for path in sorted((run_dir / seg["experiment"]).glob("*.monitor.csv"))]
         if not parts:
             continue

@@ -7,7 +7,9 @@ Usage::
         [--window 100] --out logs/node_recall.png
 
 Reads the Monitor CSVs of each experiment (``<folder>/<algo>/ESSGG-v0_<id>/*.monitor.csv``,
-with the ``node_recall`` column every shipped config logs) with SB3's ``load_results``.
+with the ``node_recall`` column every shipped config logs) as SB3's ``load_results`` does,
+through :func:`sb3_essgg.io.read_monitor_csv` (a torn last row is dropped with a warning, a
+corrupt one in the middle names the file and line).
 """
 
 from __future__ import annotations
@@ -18,11 +20,11 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
-from stable_baselines3.common.monitor import load_results
 
 from sb3_essgg.arguments import count, index
 from sb3_essgg.checkpoints import experiment_dir
 from sb3_essgg.experiments.plots import finish_step_axes, mean_band, save_figure
+from sb3_essgg.io import read_monitor_csv
 
 
 def training_episodes(run: Path) -> pd.DataFrame:
@@ -33,7 +35,17 @@ def training_episodes(run: Path) -> pd.DataFrame:
     :raises ValueError: the Monitor CSVs lack ``node_recall`` (a config without the
         project's ``monitor_kwargs``).
     """
-    df = load_results(str(run)).sort_values("t", kind="stable").reset_index(drop=True)
+    files = sorted(Path(run).glob("*monitor.csv"))
+    if not files:
+        raise FileNotFoundError(f"{run}: no Monitor CSV (*.monitor.csv) in this experiment "
+                                "folder; expected a zoo experiment folder")
+    parts = [read_monitor_csv(p, "the training episodes of this file are lost; plot the "
+                                 "other experiments") for p in files]
+    start = min(header["t_start"] for _, header in parts)
+    for df, header in parts:  # wall-clock times from the first env's start, as load_results
+        df["t"] += header["t_start"] - start
+    df = pd.concat([df for df, _ in parts], ignore_index=True)
+    df = df.sort_values("t", kind="stable").reset_index(drop=True)
     if "node_recall" not in df.columns:
         raise ValueError(f"{run}: its Monitor CSVs have no node_recall column (columns "
                          f"{list(df.columns)}); train with a shipped config, whose "
