@@ -76,6 +76,23 @@ def test_extend_trains_a_run_on_as_one_more_segment(tmp_path, preset, no_trainin
         run_main(out, preset, "--timesteps", "300", "--extend")
 
 
+def test_extend_refuses_a_run_whose_every_checkpoint_is_unreadable(tmp_path, preset,
+                                                                  no_training):
+    out = tmp_path / "out"
+    run_main(out, preset)
+    run_dir = out / "runs" / RUN
+    (ckpt,) = run_dir.glob("logs/*/*/*.zip")
+    ckpt.write_bytes(ckpt.read_bytes()[:20])  # truncated: training on would start at step 0
+    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    name = ckpt.relative_to(run_dir)
+    with pytest.raises(SystemExit, match=rf"(?s)run folder '{run_dir}'.*--extend: every "
+                                         rf"checkpoint is unreadable \({name}\), so training "
+                                         r"on would start again from step 0: --replace to "
+                                         "retrain the run from scratch"):
+        run_main(out, preset, "--timesteps", "400", "--extend")
+    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
+
+
 def test_extend_extends_nothing_when_another_folder_is_refused(tmp_path, preset, no_training):
     out = tmp_path / "out"
     two = ["--agents", "a2c_lstm", "reinforce_lstm"]

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from sb3_essgg.experiments.identity import as_plain, flat_settings, settings_hash
-from sb3_essgg.experiments.runs import read_run_settings
+from sb3_essgg.experiments.runs import checkpoint_files, checkpoints, read_run_settings
 from sb3_essgg.experiments.specs import RunSpec
 from sb3_essgg.io import atomic_write_json
 
@@ -40,6 +40,13 @@ def extension_problem(spec: RunSpec, run_dir: Path) -> str | None:
     if not int(new["timesteps"]) > int(old.get("timesteps", 0)):
         return (f"needs more timesteps than the {old.get('timesteps')} trained, "
                 f"got {new['timesteps']}")
+    if (run_dir / "progress.json").is_file() and not checkpoints(run_dir):
+        files = [str(p.relative_to(run_dir)) for _, p in checkpoint_files(run_dir)]
+        which = (f"every checkpoint is unreadable ({', '.join(files[:4])}"
+                 f"{f' and {len(files) - 4} more' if len(files) > 4 else ''})" if files
+                 else "it has no checkpoint")
+        return (f"{which}, so training on would start again from step 0: --replace to "
+                "retrain the run from scratch")
     hyper = new.get("hyperparams", {})
     scheduled = [k for k in _SCHEDULED if str(hyper.get(k, "")).startswith("lin_")]
     if scheduled:

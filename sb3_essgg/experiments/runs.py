@@ -78,21 +78,28 @@ def _zip_steps(path: Path) -> int | None:
         return None
 
 
-def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
-    """Every readable checkpoint of the run's training segments as (total steps trained, path),
-    in step order, one per step count (the zoo's ``--save-freq`` files and each segment's final
-    model)."""
-    found: dict[int, Path] = {}
+def checkpoint_files(run_dir: Path) -> list[tuple[int, Path]]:
+    """(segment offset, path) of every checkpoint file of the run's training segments, readable
+    or not (the zoo's ``--save-freq`` files and each segment's final model)."""
+    files = []
     for seg in _read_progress(run_dir)["segments"]:
         exp = run_dir / seg["experiment"]
         candidates = sorted(p for p in exp.glob("rl_model_*_steps.zip")
                             if re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))
         if (exp / f"{ENV_ID}.zip").is_file():
             candidates.append(exp / f"{ENV_ID}.zip")
-        for path in candidates:
-            steps = _zip_steps(path)
-            if steps is not None:
-                found.setdefault(seg["offset"] + steps, path)
+        files += [(seg["offset"], path) for path in candidates]
+    return files
+
+
+def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
+    """Every readable checkpoint of :func:`checkpoint_files` as (total steps trained, path), in
+    step order, one per step count."""
+    found: dict[int, Path] = {}
+    for offset, path in checkpoint_files(run_dir):
+        steps = _zip_steps(path)
+        if steps is not None:
+            found.setdefault(offset + steps, path)
     return sorted(found.items())
 
 
