@@ -24,6 +24,7 @@ import os
 import sys
 import tempfile
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -50,6 +51,29 @@ class _TrialNumber(int):
 
     def __bool__(self) -> bool:
         return True
+
+
+def run_trials(study: optuna.Study, objective: Any, n_jobs: int, n_trials: int | None,
+               max_total_trials: int | None) -> None:
+    """``study.optimize``: ``n_trials`` for this worker, or trials until the study holds
+    ``max_total_trials`` complete, running or pruned ones (as the zoo: running trials count,
+    or each worker would overshoot). Stale trials (a dead worker's, whose heartbeat stopped)
+    are failed first, so they are not counted against the budget (and their params are queued
+    again, :func:`~sb3_essgg.tuning.storage.make_storage`)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        optuna.storages.fail_stale_trials(study)
+    if max_total_trials is None:
+        study.optimize(objective, n_jobs=n_jobs, n_trials=n_trials, gc_after_trial=True)
+        return
+    counted = [TrialState.COMPLETE, TrialState.RUNNING, TrialState.PRUNED]
+    have = len(study.get_trials(states=counted))
+    if have >= max_total_trials:
+        print(f"study {study.study_name!r} already holds {have} complete, running or pruned "
+              f"trials of --max-total-trials {max_total_trials}: no trial to run")
+        return
+    study.optimize(objective, n_jobs=n_jobs, gc_after_trial=True,
+                   callbacks=[MaxTrialsCallback(max_total_trials, states=counted)])
 
 
 class TuningExperimentManager(ExperimentManager):
@@ -226,16 +250,7 @@ class TuningExperimentManager(ExperimentManager):
                                     direction="maximize")
         self._check_protocol(study)
         try:
-            if self.max_total_trials is not None:
-                # As the zoo: running trials count, or each worker would overshoot.
-                counted = [TrialState.COMPLETE, TrialState.RUNNING, TrialState.PRUNED]
-                if len(study.get_trials(states=counted)) < self.max_total_trials:
-                    study.optimize(self.objective, n_jobs=self.n_jobs, gc_after_trial=True,
-                                   callbacks=[MaxTrialsCallback(self.max_total_trials,
-                                                                states=counted)])
-            else:
-                study.optimize(self.objective, n_jobs=self.n_jobs, n_trials=self.n_trials,
-                               gc_after_trial=True)
+            run_trials(study, self.objective, self.n_jobs, self.n_trials, self.max_total_trials)
         except KeyboardInterrupt:
             pass
         self._write_trials_csv(study)
