@@ -5,7 +5,8 @@ every zoo flag works (``--exp-id``, ``--load-best``, ``-n``, ``--deterministic``
 ``--no-render`` …). For metrics per scene use ``python -m sb3_essgg.evaluate``.
 """
 
+from sb3_essgg.scripts import run_command
 from sb3_essgg.zoo.cli import enjoy_main as main
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

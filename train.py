@@ -6,7 +6,8 @@ config's ``env_kwargs`` for the evaluation env, its algorithms and samplers) is 
 :mod:`sb3_essgg.zoo.cli`.
 """
 
+from sb3_essgg.scripts import run_command
 from sb3_essgg.zoo.cli import train_main as main
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

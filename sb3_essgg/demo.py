@@ -18,6 +18,7 @@ from sb3_essgg.agents import AGENTS, make_agent
 from sb3_essgg.envs.essgg_env import MOVES, ROTATIONS
 from sb3_essgg.io import atomic_write_bytes
 from sb3_essgg.metrics import steps_for_score_1
+from sb3_essgg.scripts import run_command
 
 
 def main(argv: list[str] | None = None) -> dict[str, float]:
@@ -59,4 +60,4 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

@@ -38,6 +38,7 @@ from sb3_essgg.experiments.misses import MissRecorder, format_summary
 from sb3_essgg.experiments.moves import MoveLog, format_moves, move_table
 from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir, fresh_dir
 from sb3_essgg.metrics import mean_and_ci, recall_curves
+from sb3_essgg.scripts import run_command
 
 
 def _evaluate(env: gym.Env, agent: Any, args: argparse.Namespace, label: str, mode: str,
@@ -247,4 +248,4 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

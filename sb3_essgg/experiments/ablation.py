@@ -51,6 +51,7 @@ from sb3_essgg.experiments.baselines import BaselineSpec
 from sb3_essgg.experiments.invocations import append_invocation
 from sb3_essgg.experiments.schema import PresetError, validate_preset
 from sb3_essgg.experiments.specs import WORKER_THREADS, EvalConfig, RunSpec
+from sb3_essgg.scripts import run_command
 
 #: Preset names of earlier versions, with what they are called now (a preset is named after the
 #: registry entry it benchmarks).
@@ -280,4 +281,4 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

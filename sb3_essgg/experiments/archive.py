@@ -32,6 +32,7 @@ from pathlib import Path
 from sb3_essgg.experiments.invocations import FILE
 from sb3_essgg.experiments.specs import RunSettingsError
 from sb3_essgg.io import atomic_write_text, read_json
+from sb3_essgg.scripts import run_command
 
 #: Suffixes and names of the files an archive leaves out: what the report never reads.
 MODEL_SUFFIXES = (".zip", ".pkl", ".pt", ".pth")
@@ -185,4 +186,4 @@ def main(argv: list[str] | None = None) -> dict[str, list[str]]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

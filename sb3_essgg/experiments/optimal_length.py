@@ -34,6 +34,7 @@ from sb3_essgg.agents import FrontierExplorerAgent, RandomWalkAgent
 from sb3_essgg.arguments import count, index, number
 from sb3_essgg.experiments.episodes import run_episodes
 from sb3_essgg.io import atomic_open
+from sb3_essgg.scripts import run_command
 
 #: Agents whose trajectories are measured: the frontier explorer (its own Stop rule) and the
 #: random walk that never stops.
@@ -124,4 +125,4 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

@@ -77,6 +77,7 @@ from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
 from sb3_essgg.experiments.symmetry import symmetry_lines, symmetry_table  # noqa: E402
 from sb3_essgg.experiments.thesis_tables import thesis_lines, thesis_table  # noqa: E402
 from sb3_essgg.io import atomic_open, atomic_write_text  # noqa: E402
+from sb3_essgg.scripts import run_command  # noqa: E402
 
 #: Table columns (thesis Tables 3–7): metric → header.
 TABLE_METRICS = {"node_recall": "Node Recall", "steps": "Mean Steps",
@@ -396,4 +397,4 @@ def main(argv: list[str] | None = None) -> Path:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

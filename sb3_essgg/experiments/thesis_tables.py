@@ -24,6 +24,7 @@ from pathlib import Path
 import pandas as pd
 
 from sb3_essgg.experiments.episodes import write_table
+from sb3_essgg.scripts import run_command
 
 RECALL_TOLERANCE = 0.03
 STEPS_TOLERANCE = 2.0
@@ -141,4 +142,4 @@ def main(argv: list[str] | None = None) -> pd.DataFrame:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

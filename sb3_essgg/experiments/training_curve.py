@@ -25,6 +25,7 @@ from sb3_essgg.arguments import count, index
 from sb3_essgg.checkpoints import experiment_dir
 from sb3_essgg.experiments.plots import finish_step_axes, mean_band, save_figure
 from sb3_essgg.io import read_monitor_csv
+from sb3_essgg.scripts import run_command
 
 
 def training_episodes(run: Path) -> pd.DataFrame:
@@ -90,4 +91,4 @@ def main(argv: list[str] | None = None) -> Path:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

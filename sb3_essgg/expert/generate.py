@@ -56,6 +56,7 @@ from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.expert.expert import ExpertAgent
 from sb3_essgg.io import NpzSchema, atomic_savez
 from sb3_essgg.scenes.catalog import resolve_scenes, scene_spec
+from sb3_essgg.scripts import run_command
 
 FORMAT_VERSION = 1
 OBS_PREFIX = "obs/"
@@ -340,4 +341,4 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

@@ -43,6 +43,7 @@ from sb3_essgg.expert.navigation import grid_graph
 from sb3_essgg.io import atomic_write_json, atomic_write_text
 from sb3_essgg.scenes.catalog import resolve_scenes
 from sb3_essgg.scenes.scene import Scene
+from sb3_essgg.scripts import run_command
 
 
 def _episode(env: gym.Env, agent: Any, scene: Scene, pose: int) -> list[float]:
@@ -177,4 +178,4 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

@@ -37,6 +37,7 @@ from stable_baselines3.common.logger import configure
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.callbacks import EpisodeMetricsCallback
 from sb3_essgg.features.encoder_file import read_encoder
+from sb3_essgg.scripts import run_command
 from sb3_essgg.zoo.blocks import CACHED_VISION
 
 VARIANTS = ("scratch", "warm")
@@ -167,4 +168,4 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

@@ -52,6 +52,7 @@ from sb3_essgg.imitation.dataset import (
 )
 from sb3_essgg.imitation.model import ImitationAgent
 from sb3_essgg.io import atomic_torch_save, atomic_write_json, ensure_writable_dir, read_file
+from sb3_essgg.scripts import run_command
 
 GRAD_CLIP = 0.5  # thesis Table 8
 #: Config entries that may change on --resume (they do not change what an epoch computes).
@@ -367,4 +368,4 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

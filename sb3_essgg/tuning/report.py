@@ -27,6 +27,7 @@ import optuna  # noqa: E402
 import pandas as pd  # noqa: E402
 from optuna.trial import TrialState  # noqa: E402
 
+from sb3_essgg.scripts import run_command  # noqa: E402
 from sb3_essgg.tuning.manager import DEFAULTS_ATTR, PROTOCOL_ATTR  # noqa: E402
 from sb3_essgg.tuning.storage import open_study_storage, redact  # noqa: E402
 from sb3_essgg.zoo.thesis import STEP_PENALTY  # noqa: E402
@@ -211,4 +212,4 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

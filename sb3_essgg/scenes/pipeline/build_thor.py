@@ -43,6 +43,7 @@ from sb3_essgg.scenes.pipeline.relations import (
     union_relations,
 )
 from sb3_essgg.scenes.scene import FLAG_NAMES, N_HEADINGS, OBJECT_TYPES, Scene, save_scene
+from sb3_essgg.scripts import run_command
 
 #: Metadata kept per visible object: what the Scene, eq. 13–14 and the relation rules read.
 _KEEP = ("objectId", "objectType", "position", "parentReceptacles", "salientMaterials", "distance",
@@ -341,4 +342,4 @@ def main(argv: list[str] | None = None,
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

@@ -33,6 +33,7 @@ from sb3_essgg.scenes.scene import (
     SceneFormatError,
     save_scene,
 )
+from sb3_essgg.scripts import run_command
 
 WALL_ID = "Wall"
 GRID_SIZE = 0.25
@@ -199,4 +200,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

@@ -25,6 +25,8 @@ from typing import Literal
 
 import numpy as np
 
+from sb3_essgg.scripts import run_command
+
 WALL_ID = "Wall"
 Relation = tuple[str, str, str]  # (source id, target id, relation name)
 
@@ -367,4 +369,4 @@ def main(argv: list[str] | None = None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)
