@@ -18,7 +18,7 @@ def test_a_dead_workers_running_trial_does_not_use_up_the_budget(tmp_path, capsy
     study = optuna.create_study(storage=storage, study_name="s", direction="maximize")
     dead = study.ask({"x": optuna.distributions.FloatDistribution(0, 1)})
     storage.record_heartbeat(dead._trial_id)  # then its worker was killed
-    time.sleep(2.5)  # > grace period: stale
+    time.sleep(3.5)  # > grace period + 1 s (sqlite's clock has whole seconds): stale
     ran = []
     run_trials(study, lambda trial: ran.append(trial.number) or 1.0, n_jobs=1, n_trials=None,
                max_total_trials=1)
