@@ -16,7 +16,7 @@ import pandas as pd
 import pytest
 from runner_standin import ONE, RUN, run_main
 
-from sb3_essgg.experiments import ablation, report, runs
+from sb3_essgg.experiments import ablation, report, runs, segments
 from sb3_essgg.experiments.episodes import read_table
 from sb3_essgg.experiments.identity import differences, settings_hash
 from sb3_essgg.experiments.inventory import inventory
@@ -74,6 +74,23 @@ def test_extend_trains_a_run_on_as_one_more_segment(tmp_path, preset, no_trainin
     with pytest.raises(SystemExit, match=r"(?s)timesteps: 400 → 300\); --extend: needs more "
                                          r"timesteps than the 400 trained.*--replace"):
         run_main(out, preset, "--timesteps", "300", "--extend")
+
+
+def test_extend_refuses_a_run_whose_every_checkpoint_is_unreadable(tmp_path, preset,
+                                                                  no_training):
+    out = tmp_path / "out"
+    run_main(out, preset)
+    run_dir = out / "runs" / RUN
+    (ckpt,) = run_dir.glob("logs/*/*/*.zip")
+    ckpt.write_bytes(ckpt.read_bytes()[:20])  # truncated: training on would start at step 0
+    before = {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()}
+    name = ckpt.relative_to(run_dir)
+    with pytest.raises(SystemExit, match=rf"(?s)run folder '{run_dir}'.*--extend: every "
+                                         rf"checkpoint is unreadable \({name}\), so training "
+                                         r"on would start again from step 0: --replace to "
+                                         "retrain the run from scratch"):
+        run_main(out, preset, "--timesteps", "400", "--extend")
+    assert {p: p.read_bytes() for p in run_dir.rglob("*") if p.is_file()} == before
 
 
 def test_extend_extends_nothing_when_another_folder_is_refused(tmp_path, preset, no_training):
@@ -268,6 +285,58 @@ def test_each_invocation_appends_its_record(tmp_path, preset, no_training):
     assert not (out / "preset.json").exists()
     recorded = json.loads((out / "runs" / RUN / "result.json").read_text())["hash"]
     assert first["plan"][RUN] == recorded
+
+
+def test_an_invocation_after_a_torn_log_line_keeps_its_own_record(tmp_path, preset,
+                                                                  no_training):
+    out = tmp_path / "out"
+    run_main(out, preset)
+    log = out / "invocations.jsonl"
+    log.write_bytes(log.read_bytes()[:-20])  # killed mid-append
+    torn = log.read_bytes()
+    run_main(out, preset, "--seeds", "3")
+    assert log.read_bytes().startswith(torn + b"\n")  # the torn line kept as it was
+    with pytest.warns(UserWarning, match=rf"invocation log '{log}' line 1 is torn or corrupt"):
+        (record,) = read_invocations(out)
+    assert record["seeds"] == [3]
+
+
+@pytest.mark.parametrize("log", ["missing", "empty"])
+def test_a_report_without_invocation_records_says_provenance_unknown(tmp_path, preset,
+                                                                     no_training, capsys, log):
+    out = tmp_path / "out"
+    run_main(out, preset)
+    write_report(out)
+    results = (out / "report" / "results.csv").read_bytes()
+    path = out / "invocations.jsonl"
+    path.unlink() if log == "missing" else path.write_bytes(b"")
+    capsys.readouterr()
+    write_report(out)
+    state = "is missing" if log == "missing" else "holds no readable record"
+    warning = f"warning: invocation log '{path}' {state}: provenance unknown"
+    assert [line for line in capsys.readouterr().err.splitlines()
+            if "invocation log" in line][0].startswith(warning)
+    assert f"invocation log '{path}' {state}: provenance unknown" in \
+        (out / "report" / "report.md").read_text()
+    manifest = json.loads((out / "report" / "manifest.json").read_text())
+    assert manifest["commit"] == manifest["preset"] == "provenance unknown"
+    assert manifest["last_invocation"] == manifest["first_invocation"] == "provenance unknown"
+    assert manifest["commands"] == [] and manifest["commits"] == []
+    assert (out / "report" / "results.csv").read_bytes() == results  # no run lost
+
+
+def test_a_torn_last_monitor_row_is_left_out_of_the_training_log(tmp_path, preset,
+                                                                 no_training):
+    out = tmp_path / "out"
+    run_main(out, preset)
+    run_dir = out / "runs" / RUN
+    whole = segments.train_log(run_dir)
+    (monitor,) = run_dir.glob("logs/*/*/0.monitor.csv")
+    monitor.write_bytes(monitor.read_bytes()[:-3])
+    with pytest.warns(UserWarning, match=rf"Monitor CSV '{monitor}' line \d+: the last row is "
+                                         "torn"):
+        log = segments.train_log(run_dir)
+    pd.testing.assert_frame_equal(log, whole.iloc[:-1])
 
 
 def test_report_writes_its_manifest_and_prints_the_verdicts(tmp_path, preset, no_training,

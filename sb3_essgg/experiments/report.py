@@ -6,8 +6,8 @@ Usage::
     python -m sb3_essgg.experiments.report OUT      # the ablation runner calls it at the end
     python -m sb3_essgg.experiments.report OUT --select-max-steps 25   # cap for the selection
 
-Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or baseline × split
-× visibility rule × seed, the per-seed means), ``verdicts.csv`` and PNGs:
+Writes ``OUT/report/``: ``report.md``, ``results.csv`` (per agent or baseline × split × rule ×
+seed, the per-seed means), ``verdicts.csv`` and PNGs:
 
 * ``recall_after_k_<split>_<rule>.png`` — Node Recall after k steps of every agent and baseline
   (mean over seeds × episodes, ± 95 % CI of the mean);
@@ -21,17 +21,16 @@ Writes ``OUT/report/``: ``report.md``, ``results.csv`` (one row per agent or bas
   agent's recall on the symmetric layouts minus the originals (:mod:`.symmetry`);
 * ``pairs.csv`` — with several agents: each one's recall minus every agent listed before it,
   on the same episodes (:mod:`.pairs`; an ablation's rungs against each other);
-* ``thesis.csv`` — with thesis agents among the runs: their train and test numbers beside
-  thesis Tables 3–7 and whether each is reproduced (:mod:`.thesis_tables`);
+* ``thesis.csv`` — thesis agents beside Tables 3–7, reproduced or not (:mod:`.thesis_tables`);
 * ``trajectories/<agent>_<rule>_<split>.png`` — the first evaluation episode of each agent,
   top-down (thesis Figures 21–22), copied from its lowest-seed run.
 
-Tables: train = the last ``train_window`` training episodes (thesis: 200) for the agents, and
+Tables: train = the last ``train_window`` training episodes (thesis: 2000) for the agents, and
 evaluation episodes on the training kitchens for the baselines and the verdicts; test = every
-evaluation episode. Each cell is mean ± std over seeds of the per-seed means. The verdict
-compares each agent with the random walk of its own mean length and with the frontier
-explorer of that length, on the same episodes (bootstrap 95 % CI over seeds × episodes,
-:mod:`.stats`).
+evaluation episode. Each cell is mean ± std over seeds of the per-seed means. A rule tagged
+``-vrec`` was measured on the recorded visibility values (:func:`.specs.rule_of`). Verdicts:
+each agent against the random walk and the frontier explorer of its own mean length, on the
+same episodes (bootstrap 95 % CI over seeds × episodes, :mod:`.stats`).
 
 Only what agrees with the folder's records is reported (:mod:`.inventory`): a run or baseline
 folder finished with other settings than the invocations planned, and a table that is
@@ -53,6 +52,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from sb3_essgg.arguments import number  # noqa: E402
 from sb3_essgg.experiments.curve import (  # noqa: E402
     chosen_on_train,
     collect_curves,
@@ -77,6 +77,7 @@ from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
 from sb3_essgg.experiments.symmetry import symmetry_lines, symmetry_table  # noqa: E402
 from sb3_essgg.experiments.thesis_tables import thesis_lines, thesis_table  # noqa: E402
 from sb3_essgg.io import atomic_open, atomic_write_text  # noqa: E402
+from sb3_essgg.scripts import run_command  # noqa: E402
 
 #: Table columns (thesis Tables 3–7): metric → header.
 TABLE_METRICS = {"node_recall": "Node Recall", "steps": "Mean Steps",
@@ -387,7 +388,8 @@ def main(argv: list[str] | None = None) -> Path:
     p = argparse.ArgumentParser(prog="python -m sb3_essgg.experiments.report",
                                 description="Tables, verdicts and figures of an experiment.")
     p.add_argument("out", type=Path, help="the experiment folder (--out of the runner)")
-    p.add_argument("--select-max-steps", type=float, metavar="STEPS",
+    p.add_argument("--select-max-steps", type=number(float, low=0, low_open=True),
+                   metavar="STEPS",
                    help="the checkpoint chosen on the train kitchens must have at most this "
                         "mean length there (e.g. a target's step budget); default: any")
     args = p.parse_args(argv)
@@ -395,4 +397,4 @@ def main(argv: list[str] | None = None) -> Path:
 
 
 if __name__ == "__main__":
-    main()
+    run_command(main)

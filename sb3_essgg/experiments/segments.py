@@ -12,7 +12,7 @@ from typing import Any
 import pandas as pd
 
 from sb3_essgg import ENV_ID
-from sb3_essgg.io import read_file, read_json
+from sb3_essgg.io import read_json, read_monitor_csv
 
 
 def _zip_steps(path: Path) -> int | None:
@@ -27,21 +27,28 @@ def _zip_steps(path: Path) -> int | None:
         return None
 
 
-def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
-    """Every readable checkpoint of the run's training segments as (total steps trained, path),
-    in step order, one per step count (the zoo's ``--save-freq`` files and each segment's final
-    model)."""
-    found: dict[int, Path] = {}
+def checkpoint_files(run_dir: Path) -> list[tuple[int, Path]]:
+    """(segment offset, path) of every checkpoint file of the run's training segments, readable
+    or not (the zoo's ``--save-freq`` files and each segment's final model)."""
+    files = []
     for seg in read_progress(run_dir)["segments"]:
         exp = run_dir / seg["experiment"]
         candidates = sorted(p for p in exp.glob("rl_model_*_steps.zip")
                             if re.fullmatch(r"rl_model_(\d+)_steps\.zip", p.name))
         if (exp / f"{ENV_ID}.zip").is_file():
             candidates.append(exp / f"{ENV_ID}.zip")
-        for path in candidates:
-            steps = _zip_steps(path)
-            if steps is not None:
-                found.setdefault(seg["offset"] + steps, path)
+        files += [(seg["offset"], path) for path in candidates]
+    return files
+
+
+def checkpoints(run_dir: Path) -> list[tuple[int, Path]]:
+    """Every readable checkpoint of :func:`checkpoint_files` as (total steps trained, path), in
+    step order, one per step count."""
+    found: dict[int, Path] = {}
+    for offset, path in checkpoint_files(run_dir):
+        steps = _zip_steps(path)
+        if steps is not None:
+            found.setdefault(offset + steps, path)
     return sorted(found.items())
 
 
@@ -67,9 +74,8 @@ def train_log(run_dir: Path) -> pd.DataFrame:
     with several envs: the episodes still running are not counted)."""
     frames = []
     for seg in read_progress(run_dir)["segments"]:
-        parts = [read_file(path, lambda p: pd.read_csv(p, skiprows=1), "Monitor CSV",
-                           f"training episodes are lost: delete the run folder "
-                           f"{str(run_dir)!r} to retrain the run")
+        parts = [read_monitor_csv(path, f"training episodes are lost: delete the run folder "
+                                        f"{str(run_dir)!r} to retrain the run")[0]
                  for path in sorted((run_dir / seg["experiment"]).glob("*.monitor.csv"))]
         if not parts:
             continue
