@@ -119,10 +119,6 @@ class RecurrentA2C(SequenceOnPolicyAlgorithm):
         """Fill the buffer with ``n_rollout_steps`` steps per env (dropout off), or with
         ``n_episodes`` complete episodes."""
         if self.n_episodes is not None:
-            if not isinstance(rollout_buffer, EpisodeBuffer) or (
-                    rollout_buffer.n_envs, rollout_buffer.buffer_size) != (env.num_envs,
-                                                                           self.n_episodes):
-                rollout_buffer = self.rollout_buffer = self._make_buffer()
             return self._collect_episodes(env, callback, rollout_buffer)
         assert isinstance(rollout_buffer, SequenceRolloutBuffer)
         assert self._last_obs is not None, "no previous observation"

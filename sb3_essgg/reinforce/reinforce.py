@@ -149,10 +149,6 @@ class REINFORCE(SequenceOnPolicyAlgorithm):
     def _collect_rollouts(self, env: VecEnv, callback: BaseCallback,
                           rollout_buffer: EpisodeBuffer, n_rollout_steps: int) -> bool:
         """Step until ``n_episodes`` episodes are complete (``n_rollout_steps`` is ignored)."""
-        if (rollout_buffer.n_envs, rollout_buffer.buffer_size) != (env.num_envs,
-                                                                   self.n_episodes):
-            # env replaced after loading, or n_episodes changed
-            rollout_buffer = self.rollout_buffer = self._make_buffer()
         return self._collect_episodes(env, callback, rollout_buffer)
 
     def evaluate_batch(self, batch: EpisodeBatch) -> tuple[torch.Tensor, torch.Tensor]:

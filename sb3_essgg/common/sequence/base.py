@@ -94,10 +94,16 @@ class SequenceOnPolicyAlgorithm(OnPolicyAlgorithm):
 
     def _collect_episodes(self, env: VecEnv, callback: BaseCallback,
                           rollout_buffer: EpisodeBuffer) -> bool:
-        """Step every env until the :class:`EpisodeBuffer` holds its ``buffer_size`` complete
-        episodes, or the training budget is spent (the last batch then holds the episodes
-        completed so far, so the progress bar does not run past the total)."""
+        """Step every env until the :class:`EpisodeBuffer` holds the algorithm's
+        ``n_episodes`` complete episodes, or the training budget is spent (the last batch then
+        holds the episodes completed so far, so the progress bar does not run past the total).
+        A buffer of other sizes (env replaced after loading, ``n_episodes`` changed) is made
+        anew."""
         assert self._last_obs is not None, "no previous observation"
+        if not isinstance(rollout_buffer, EpisodeBuffer) or (
+                rollout_buffer.n_envs, rollout_buffer.buffer_size) != (env.num_envs,
+                                                                       self.n_episodes):
+            rollout_buffer = self.rollout_buffer = self._make_buffer()
         self.policy.set_training_mode(False)
         rollout_buffer.reset()
         callback.on_rollout_start()
