@@ -44,7 +44,14 @@ def test_verdict_needs_recall_and_steps_within_tolerance():
     assert not got[("reinforce_lstm", "test")].reproduced
     text = "\n".join(thesis_lines(table))
     assert "| a2c_lstm | every_step | train | 2 | 0.810 ± 0.014 | 0.830 ± 0.019 | -0.020 |" in text
-    assert text.count("| yes |") == 1 and text.count("| no |") == 2
+    means, seeds = text.split("**Against the thesis's own seeds**")
+    assert means.count("| yes |") == 1 and means.count("| no |") == 2
+    # the seed rule: train recall 0.81 vs the seeds' mean 0.8301 is −0.0201, just outside
+    # ±0.02, though both seeds lie in [0.778, 0.886]; test 3.1 steps short
+    assert seeds.count("| yes |") == 0
+    assert "| train | 2 | no | recall -0.0201 (±0.02), steps -1.1 (±2), 0 of 2 seeds outside " \
+        "[0.778, 0.886] |" in seeds
+    assert "cap / collapse seeds 0 / 0 of 1" in seeds  # 21.3 steps: neither mode
 
 
 def test_no_thesis_agent_gives_no_section():
@@ -69,3 +76,25 @@ def test_tables_over_several_reports_count_each_seed_once(tmp_path, capsys):
         pd.DataFrame([_row("a2c_lstm", "test", 0, 0.81, 25.0)]).to_csv(tmp_path / "c.csv",
                                                                        index=False)
         main([str(first), str(tmp_path / "c.csv")])
+
+
+def test_seed_rule_of_the_thesis_protocol_by_hand():
+    """A2C: means within tolerance and every seed inside the thesis's range ± 0.03; REINFORCE:
+    the cap / collapse shares by Fisher's exact test and each mode's recall."""
+    from sb3_essgg.experiments.thesis_verdict import seed_verdict
+
+    ok = seed_verdict("a2c_lstm", "train", [0.82, 0.84], [26.0, 27.5])
+    assert ok["reproduced"] and "0 of 2 seeds outside [0.778, 0.886]" in ok["detail"]
+    low_seed = seed_verdict("a2c_lstm", "train", [0.77, 0.89], [26.0, 27.5])  # mean 0.830
+    assert not low_seed["reproduced"] and low_seed["failed"] == ["every seed in range"]
+    short = seed_verdict("a2c_lstm", "test", [0.87, 0.87], [23.0, 24.0])  # 4.1 steps short
+    assert short["failed"] == ["mean steps"]
+    # the thesis's REINFORCE-LSTM train seeds: 5 run to the cap, 4 collapse; collapsed recall
+    # by rank 0.448 0.499 0.540 0.603 (mean 0.5225), capped 0.689 0.819 0.834 0.837 0.837
+    two_modes = seed_verdict("reinforce_lstm", "train", [0.52, 0.80, 0.51], [8.0, 39.0, 9.0])
+    assert two_modes["reproduced"], two_modes["detail"]
+    assert "cap / collapse seeds 1 / 2 of 3 vs the thesis's 5 / 4 of 10" in two_modes["detail"]
+    all_collapse = seed_verdict("reinforce_lstm", "train", [0.55] * 8, [8.0] * 8)
+    assert all_collapse["failed"] == ["mode shares"]  # 0 / 8 vs 5 / 4: p < 0.05
+    wrong_recall = seed_verdict("reinforce_lstm", "train", [0.40, 0.80], [8.0, 39.0])
+    assert wrong_recall["failed"] == ["mode recall"]

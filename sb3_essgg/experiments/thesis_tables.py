@@ -24,6 +24,7 @@ from pathlib import Path
 import pandas as pd
 
 from sb3_essgg.experiments.episodes import write_table
+from sb3_essgg.experiments.thesis_verdict import RULE_TEXT, seed_verdict
 from sb3_essgg.scripts import run_command
 
 RECALL_TOLERANCE = 0.03
@@ -50,7 +51,7 @@ SPLITS = {"train": "train (training episodes)", "test": "test"}
 COLUMNS = ["agent", "visibility_update", "split", "seeds", "node_recall", "node_recall_std",
            "thesis_node_recall", "thesis_node_recall_std", "recall_diff", "steps", "steps_std",
            "thesis_steps", "thesis_steps_std", "steps_diff", "steps_for_score_1",
-           "thesis_steps_for_score_1", "reproduced"]
+           "thesis_steps_for_score_1", "reproduced", "seed_rule_reproduced", "seed_rule_detail"]
 
 
 def thesis_table(per_seed: pd.DataFrame) -> pd.DataFrame:
@@ -69,6 +70,7 @@ def thesis_table(per_seed: pd.DataFrame) -> pd.DataFrame:
             t_recall, t_steps = ref[f"{split}_node_recall"], ref[f"{split}_steps"]
             sfs = ref.get(f"{split}_steps_for_score_1", (float("nan"), float("nan")))
             d_recall, d_steps = recall.mean() - t_recall[0], steps.mean() - t_steps[0]
+            by_seed = seed_verdict(agent, split, recall.to_numpy(), steps.to_numpy())
             rows.append({
                 "agent": agent, "visibility_update": rule, "split": split, "seeds": len(ours),
                 "node_recall": recall.mean(), "node_recall_std": recall.std(),
@@ -79,7 +81,9 @@ def thesis_table(per_seed: pd.DataFrame) -> pd.DataFrame:
                 "steps_for_score_1": ours["steps_for_score_1"].mean(),
                 "thesis_steps_for_score_1": sfs[0],
                 "reproduced": bool(abs(d_recall) <= RECALL_TOLERANCE
-                                   and abs(d_steps) <= STEPS_TOLERANCE)})
+                                   and abs(d_steps) <= STEPS_TOLERANCE),
+                "seed_rule_reproduced": by_seed["reproduced"],
+                "seed_rule_detail": by_seed["detail"]})
     return pd.DataFrame(rows, columns=COLUMNS)
 
 
@@ -107,6 +111,12 @@ def thesis_lines(table: pd.DataFrame) -> list[str]:
             f"{_pm(r.steps, r.steps_std, 2)} | {_pm(r.thesis_steps, r.thesis_steps_std, 2)} | "
             f"{r.steps_diff:+.2f} | {r.steps_for_score_1:.2f} | {sfs} | "
             f"{'yes' if r.reproduced else 'no'} |")
+    lines += ["", "**Against the thesis's own seeds** (the rule fixed for the thesis protocol's "
+              f"runs, `sb3_essgg.experiments.thesis_verdict`): {RULE_TEXT}", "",
+              "| agent | rule | split | seeds | reproduced | detail |", "|---|---|---|---|---|---|"]
+    lines += [f"| {r.agent} | {r.visibility_update} | {r.split} | {r.seeds} | "
+              f"{'yes' if r.seed_rule_reproduced else 'no'} | {r.seed_rule_detail} |"
+              for r in table.itertuples()]
     return lines + [""]
 
 
