@@ -3,6 +3,7 @@ SB3's own algorithms, and a training budget in episodes."""
 
 from __future__ import annotations
 
+import sys
 from contextlib import ExitStack
 from typing import Any
 
@@ -40,6 +41,17 @@ class EpisodeMetricsCallback(BaseCallback):
         return True
 
 
+def collecting(model: object) -> bool:
+    """Whether a ``collect_rollouts`` of ``model`` (SB3's or a subclass's) is on the calling
+    thread's stack: false once it returned or an exception left it."""
+    frame = sys._getframe(1)
+    while frame is not None:
+        if frame.f_code.co_name == "collect_rollouts" and frame.f_locals.get("self") is model:
+            return True
+        frame = frame.f_back
+    return False
+
+
 class ActingMemoCallback(BaseCallback):
     """Turn on the policy's acting memo (:func:`~sb3_essgg.features.state_memo.acting_memo`)
     for each rollout collection of an SB3 algorithm (A2C, PPO, RecurrentPPO with
@@ -48,21 +60,22 @@ class ActingMemoCallback(BaseCallback):
     rollout and of training. Harmless with this project's algorithms, which enter the scope
     themselves, and with policies without graph encoders.
 
-    An exception escaping ``learn`` mid-rollout reaches no callback: the memo then stays on
-    until the next forward with gradients or in training mode, the next ``learn`` or
-    :func:`~sb3_essgg.features.state_memo.close_acting_memo`; rl-zoo's ``train.py`` calls the
-    first listed callback's ``on_training_end`` on any exit, so list this one first."""
+    An exception escaping ``learn`` mid-rollout (from the env or a callback) reaches no
+    callback: the scope is guarded by :func:`collecting`, so it ends as soon as the model's
+    ``collect_rollouts`` is no longer running (the next forward or look at ``memo.active``
+    finds it closed and empty)."""
 
     def __init__(self, verbose: int = 0) -> None:
         super().__init__(verbose)
         self._scope = ExitStack()
 
     def _on_training_start(self) -> None:
-        close_acting_memo(self.model.policy)  # a scope an interrupted ``learn`` left open
+        close_acting_memo(self.model.policy)  # a scope a forgotten caller left open
 
     def _on_rollout_start(self) -> None:
         self._scope.close()
-        self._scope.enter_context(acting_memo(self.model.policy))
+        model = self.model
+        self._scope.enter_context(acting_memo(model.policy, guard=lambda: collecting(model)))
 
     def _on_step(self) -> bool:
         return True

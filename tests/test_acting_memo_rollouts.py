@@ -2,7 +2,8 @@
 collection of RecurrentA2C and REINFORCE enters it, SB3's A2C and sb3-contrib's RecurrentPPO
 enter it through ActingMemoCallback (the memo serves there: hits are counted, and the rollout
 equals one computed without the memo); it is empty and off after each collection, also when
-the collection raises; outside it (``predict`` after a ``param.data`` write) the memo never
+the collection raises or an exception escapes ``learn`` mid-rollout (then a weight edit is
+not served stale values); outside it (``predict`` after a ``param.data`` write) the memo never
 serves; the zoo's SB3 configs list the callback first."""
 
 from __future__ import annotations
@@ -124,15 +125,33 @@ def test_a_failing_rollout_leaves_the_memo_off_and_empty(algo):
     assert _hits(model) > 0 and _all_closed(model)
 
 
-def test_the_callback_closes_the_memo_when_training_ends_and_after_an_interrupted_learn():
+@pytest.mark.parametrize("algo", ["a2c", "recurrent_ppo", "recurrent_a2c", "reinforce"])
+def test_an_exception_escaping_learn_mid_rollout_leaves_the_memo_closed(algo):
+    model = _model(algo)
+    callbacks = [ActingMemoCallback(), _FailAt(4)] if algo in ("a2c", "recurrent_ppo") else [
+        _FailAt(4)]
+    with pytest.raises(RuntimeError, match="env failed"):
+        model.learn(64, callback=callbacks)  # SB3 calls no callback when learn raises
+    assert _hits(model) > 0 and _all_closed(model)
+    model.learn(8, callback=ActingMemoCallback())
+    assert _all_closed(model)
+
+
+def test_an_edit_after_an_interrupted_learn_is_not_served_stale_values():
     model = _model("a2c")
     with pytest.raises(RuntimeError, match="env failed"):
-        model.learn(16, callback=[ActingMemoCallback(), _FailAt(4)])
-    # SB3 calls no callback when learn raises: the scope is left open ...
-    assert all(m.active for m in memos_of(model.policy))
-    # ... until the next learn starts (or a forward with gradients, or close_acting_memo)
-    model.learn(8, callback=ActingMemoCallback())
-    assert _hits(model) > 0 and _all_closed(model)
+        model.learn(64, callback=[ActingMemoCallback(), _FailAt(4)])
+    obs = obs_as_tensor(model._last_obs, "cpu")  # acted on in the rollout: in the memo
+    hits = _hits(model)
+    with torch.no_grad():
+        for p in model.policy.features_extractor.parameters():
+            p.add_(0.5)
+        got = model.policy.predict_values(obs)
+    fresh = _model("a2c", memo=False)
+    fresh.policy.load_state_dict(model.policy.state_dict())
+    with torch.no_grad():
+        torch.testing.assert_close(got, fresh.policy.predict_values(obs), **TOL)
+    assert _hits(model) == hits
 
 
 def test_predict_after_a_param_data_write_uses_the_new_weights():

@@ -196,6 +196,43 @@ def test_outside_a_scope_the_memo_never_serves(walks, how):
     assert enc.memo.hits == hits and is_empty(enc.memo)
 
 
+@pytest.mark.parametrize("how", ["load_state_dict", "in_place", "replaced"])
+def test_a_weight_edit_inside_a_scope_is_detected(walks, how):
+    enc, other = _encoder(True), _encoder(False, seed=1)
+    with acting_memo(enc):
+        before = _acting(enc, walks)  # fill the memo, then edit the weights in the scope
+        if how == "replaced":
+            enc.feature_proj.weight = torch.nn.Parameter(other.feature_proj.weight.clone())
+        else:
+            _change(enc, how, other, walks[0])
+        got = _acting(enc, walks)
+        assert enc.memo.active  # the scope goes on, from the new weights
+    torch.testing.assert_close(got, _acting(_fresh(enc), walks), **TOL)
+    assert not torch.allclose(got, before, atol=1e-3)  # the edit mattered
+
+
+def test_a_param_data_write_inside_a_scope_needs_close_acting_memo(walks):
+    enc, other = _encoder(True), _encoder(False, seed=1)
+    with acting_memo(enc):
+        _acting(enc, walks)
+        _change(enc, "param_data", other, walks[0])
+        close_acting_memo(enc)  # the documented duty: .data moves no version counter
+        got = _acting(enc, walks)
+    torch.testing.assert_close(got, _acting(_fresh(enc), walks), **TOL)
+
+
+def test_a_guarded_scope_ends_when_its_guard_fails(walks):
+    enc, running = _encoder(True), [True]
+    with acting_memo(enc, guard=lambda: running[0]):
+        _acting(enc, walks[:4])
+        assert enc.memo.active and not is_empty(enc.memo)
+        running[0] = False  # what the caller guarded is over (left by an exception)
+        assert not enc.memo.active and is_empty(enc.memo)
+        hits = enc.memo.hits
+        _acting(enc, walks[:4])
+        assert enc.memo.hits == hits and is_empty(enc.memo)
+
+
 def test_functional_call_outside_a_scope_uses_the_given_parameters(walks):
     enc, other = _encoder(True), _encoder(False, seed=1).eval()
     with acting_memo(enc):

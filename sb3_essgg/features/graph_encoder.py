@@ -20,6 +20,7 @@ from sb3_essgg.features.state_memo import (
     graph_keys,
     input_keys,
     neighbourhood_keys,
+    weight_versions,
 )
 from sb3_essgg.scenes.scene import OBJECT_TYPES, RELATION_TYPES
 
@@ -138,7 +139,7 @@ class GraphEncoder(nn.Module):
         if torch.is_grad_enabled() or self.training:
             memo.close()
             return False
-        memo.prepare(len(self.convs))
+        memo.prepare(len(self.convs), weight_versions(self))  # afresh after a weight edit
         return batch < NO_GRAD_DEDUPE_MIN
 
     def _remembered_graphs(self, args: tuple[torch.Tensor, ...]) -> torch.Tensor:

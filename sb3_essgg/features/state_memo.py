@@ -15,12 +15,20 @@ output depends on.
 The memo serves only inside :func:`acting_memo`, a scope where the weights are fixed by
 construction: one rollout collection (:class:`~sb3_essgg.common.sequence.SequenceOnPolicyAlgorithm`
 enters it itself; SB3's algorithms through :class:`~sb3_essgg.callbacks.ActingMemoCallback`).
-The scope starts and ends empty, also on exceptions. Everywhere else (``predict``, evaluation,
-``torch.func.functional_call``, writes through ``param.data``, user code) every call computes
-afresh, so the memo needs no view of how weights change. A forward with gradients or in
-training mode inside a scope computes afresh and ends the scope for that encoder (a step that
-may train means the weights may change next). Past :data:`MAX_ROWS` states or
-:data:`MAX_GRAPHS` graphs the memo starts afresh within its scope.
+The scope starts and ends empty, also on exceptions; a scope given a ``guard`` (the callback's:
+"SB3's ``collect_rollouts`` of this model is still running") ends as soon as the guard fails,
+so an exception that escapes SB3's ``learn`` mid-rollout, past every callback, leaves no scope
+open. Everywhere else (``predict``, evaluation, ``torch.func.functional_call``, writes through
+``param.data``, user code) every call computes afresh. Inside a scope the memo is keyed on
+the encoder's weights too (:func:`weight_versions`: each parameter's and buffer's storage and
+autograd version counter), so an in-place edit (``with torch.no_grad(): p.add_(1)``, an
+optimiser step, ``load_state_dict``) or a replaced tensor makes it start afresh at the next
+forward; a write through ``param.data`` moves no version counter (it bypasses autograd's
+checks the same way), so code that writes so inside a scope must call
+:func:`close_acting_memo`. A forward with gradients or in training mode inside a scope computes
+afresh and ends the scope for that encoder (a step that may train means the weights may change
+next). Past :data:`MAX_ROWS` states or :data:`MAX_GRAPHS` graphs the memo starts afresh within
+its scope.
 """
 
 from __future__ import annotations
@@ -37,6 +45,20 @@ MAX_GRAPHS = 20_000
 #: Over all layers, a memo holding more states than this starts afresh: ≈ 200 MB with the
 #: derived rows at width 256 (a 10-env × 40-step rollout holds ≈ 18,000).
 MAX_ROWS = 50_000
+
+
+def weight_versions(module: nn.Module) -> list[tuple[Tensor, int, int]]:
+    """(tensor, storage address, version counter) of every parameter and buffer of
+    ``module``: :func:`same_weights` between two calls unless a tensor was replaced or
+    written in place (except through ``.data``, which has a version counter of its own)."""
+    return [(t, t.data_ptr(), t._version) for t in (*module.parameters(), *module.buffers())]
+
+
+def same_weights(a: list[tuple[Tensor, int, int]] | None,
+                 b: list[tuple[Tensor, int, int]] | None) -> bool:
+    """Whether two :func:`weight_versions` name the same tensors, storages and versions."""
+    return (a is not None and b is not None and len(a) == len(b)
+            and all(t is u and rest == other for (t, *rest), (u, *other) in zip(a, b, strict=True)))
 
 
 def graph_keys(arrays: list[np.ndarray]) -> list[bytes]:
@@ -127,16 +149,26 @@ class NodeStateMemo:
     at 0)."""
 
     def __init__(self) -> None:
-        self.active = False
+        self._active = False
         self.owner: object | None = None
+        self.guard: Callable[[], bool] | None = None
         self.hits = 0
         self.clear()
 
-    def open(self) -> object:
-        """Start serving, empty (the weights must stay fixed until :meth:`close`); returns
-        this opening's token for :meth:`close`."""
+    @property
+    def active(self) -> bool:
+        """Whether the memo serves: opened and not closed, and its guard (if any) still
+        holds (a failed guard closes it here)."""
+        if self._active and self.guard is not None and not self.guard():
+            self.close()
+        return self._active
+
+    def open(self, guard: Callable[[], bool] | None = None) -> object:
+        """Start serving, empty (the weights must stay fixed until :meth:`close`), until
+        :meth:`close` or until ``guard()`` is false; returns this opening's token for
+        :meth:`close`."""
         self.clear()
-        self.active, self.owner = True, object()
+        self._active, self.owner, self.guard = True, object(), guard
         return self.owner
 
     def close(self, owner: object | None = None) -> None:
@@ -145,7 +177,7 @@ class NodeStateMemo:
         finalised later by the garbage collector) must not close a newer scope's memo."""
         if owner is not None and owner is not self.owner:
             return
-        self.active, self.owner = False, None
+        self._active, self.owner, self.guard = False, None, None
         self.clear()
 
     def clear(self, n_layers: int = 0) -> None:
@@ -158,6 +190,7 @@ class NodeStateMemo:
             table.n = 0
         self.constants: dict[str, Tensor] = {}
         self.graphs: dict[bytes, Tensor] = {}  # whole-graph vectors (2·hidden,) by graph key
+        self.weights: list | None = None  # weight_versions of what the tables hold
 
     def __getstate__(self) -> dict:  # copies and pickles start closed and empty
         return {}
@@ -165,11 +198,14 @@ class NodeStateMemo:
     def __setstate__(self, state: dict) -> None:
         self.__init__()
 
-    def prepare(self, n_layers: int) -> None:
-        """Start afresh past the size limits or for another number of layers."""
+    def prepare(self, n_layers: int, weights: list) -> None:
+        """Start afresh past the size limits, for another number of layers or when the
+        encoder's ``weights`` (:func:`weight_versions`) are not those the tables hold."""
         rows = sum(t.n for t in self.states)
-        if rows > MAX_ROWS or len(self.graphs) > MAX_GRAPHS or len(self.states) != n_layers + 1:
+        if (rows > MAX_ROWS or len(self.graphs) > MAX_GRAPHS or len(self.states) != n_layers + 1
+                or not same_weights(weights, self.weights)):
             self.clear(n_layers)
+            self.weights = weights
 
     def graph_vectors(self, keys: list[bytes]) -> list[Tensor | None]:
         """The remembered vector (2·hidden,) of each graph key, None where unseen."""
@@ -215,13 +251,15 @@ def memos_of(module: nn.Module) -> list[NodeStateMemo]:
 
 
 @contextmanager
-def acting_memo(module: nn.Module) -> Iterator[list[NodeStateMemo]]:
+def acting_memo(module: nn.Module, guard: Callable[[], bool] | None = None
+                ) -> Iterator[list[NodeStateMemo]]:
     """Scope in which the graph encoders of ``module`` serve from their memo (those built
-    with ``reuse_states`` / ``reuse_graphs``); the caller promises that no weight changes in
-    it: one rollout collection. The memos start empty and are emptied and turned off on
-    exit, also on exceptions. A memo already in a scope (nested use) is left to that scope.
+    with ``reuse_states`` / ``reuse_graphs``): one rollout collection (a weight edit inside
+    is detected, see the module's notes). The memos start empty and are emptied and turned
+    off on exit, also on exceptions, or as soon as ``guard()`` is false (for a scope whose
+    exit may be skipped). A memo already in a scope (nested use) is left to that scope.
     Yields the memos opened here."""
-    opened = [(memo, memo.open()) for memo in memos_of(module) if not memo.active]
+    opened = [(memo, memo.open(guard)) for memo in memos_of(module) if not memo.active]
     try:
         yield [memo for memo, _ in opened]
     finally:
