@@ -1,6 +1,10 @@
-"""D4 scene augmentation: exact (same episode, same recall), valid scenes, test kitchens refused."""
+"""D4 scene augmentation: exact (same episode, same recall), valid scenes, test kitchens refused;
+the variant files are keyed by the scene's content and a stale or damaged one is rebuilt."""
 
 from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -10,6 +14,7 @@ import sb3_essgg  # noqa: F401
 from sb3_essgg.scenes import SPLITS, load_scene, resolve_scenes
 from sb3_essgg.scenes.augment import (
     D4,
+    symmetric_variant_paths,
     symmetry_tag,
     transform_action,
     transform_heading,
@@ -17,7 +22,7 @@ from sb3_essgg.scenes.augment import (
     transform_xz,
 )
 from sb3_essgg.scenes.catalog import augmented_scene_paths
-from sb3_essgg.scenes.scene import save_scene
+from sb3_essgg.scenes.scene import read_scene_file, save_scene
 
 
 def _episode(path, pose, actions):
@@ -96,3 +101,35 @@ def test_symmetric_test_split_is_an_evaluation_split_of_24_layouts(tmp_path, mon
     assert [s.name for s in env.unwrapped.scenes] == names
     with pytest.raises(ValueError, match="test kitchens"):  # still never for training
         augmented_scene_paths("test")
+
+
+def test_a_stale_or_damaged_variant_file_is_rebuilt_with_a_warning(tmp_path):
+    scene = load_scene("FloorPlan11")
+    paths = symmetric_variant_paths([scene], tmp_path)
+    first = Path(paths[1])
+    want = first.read_bytes()
+    save_scene(transform_scene(scene, True, 2), first)  # a valid scene, but another layout
+    with pytest.warns(UserWarning, match=rf"augmented scene file '{first}' is not the "
+                                         r"FloorPlan11@\w+ transform of its source scene "
+                                         r"\(stale.*rebuilding it"):
+        assert symmetric_variant_paths([scene], tmp_path) == paths
+    assert read_scene_file(first).fingerprint == transform_scene(scene, *D4[1]).fingerprint
+    first.write_bytes(want[:100])  # torn
+    with pytest.warns(UserWarning, match=rf"'{first}' is unreadable .*rebuilding it"):
+        symmetric_variant_paths([scene], tmp_path)
+    assert read_scene_file(first).fingerprint == transform_scene(scene, *D4[1]).fingerprint
+
+
+def test_a_scene_changed_under_its_name_gets_its_own_variants(tmp_path):
+    scene = load_scene("FloorPlan11")
+    centers = scene.aabb_center.copy()
+    centers[0, 1] += 0.25
+    for source in (None, scene.source):  # in memory, or its file replaced after a first use
+        a = dataclasses.replace(scene, source=source)
+        b = dataclasses.replace(scene, aabb_center=centers, source=source)
+        old = symmetric_variant_paths([a], tmp_path)
+        new = symmetric_variant_paths([b], tmp_path)
+        assert set(old[1:]).isdisjoint(new[1:])
+        for (mirror, turns), path in zip(D4[1:], new[1:], strict=True):
+            assert (read_scene_file(path).fingerprint
+                    == transform_scene(b, mirror, turns).fingerprint)

@@ -1,6 +1,9 @@
-"""Cached frozen vision: features equal the backbone on the render, disk cache keyed and atomic."""
+"""Cached frozen vision: features equal the backbone on the render, disk cache keyed (by the
+scene's content, render settings and weights) and atomic."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import gymnasium as gym
 import numpy as np
@@ -13,7 +16,8 @@ from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.features.extractor import imagenet_normalize
 from sb3_essgg.features.vision_cache import CachedVisionWrapper, VisionFeatureCache
 from sb3_essgg.scenes import load_scene
-from sb3_essgg.scenes.drawing.render import render_view
+from sb3_essgg.scenes.drawing.render import CameraConfig, render_view
+from sb3_essgg.scenes.scene import read_scene_file, save_scene
 
 pytestmark = pytest.mark.filterwarnings("ignore:ResNet18 ImageNet weights")
 
@@ -89,3 +93,34 @@ def test_a_build_is_announced_with_its_cost_and_weights_and_a_cached_one_is_not(
                                                load_scene("FloorPlan5")])] == ["FloorPlan5"]
     monkeypatch.setattr(vision_cache, "_MEMORY", {})  # on disk now: nothing to announce
     assert env.cache.announce([load_scene("FloorPlan4")]) is None
+
+
+def test_a_scene_changed_in_memory_or_on_disk_is_built_anew_not_served_stale(tmp_path,
+                                                                             monkeypatch):
+    from sb3_essgg.features import vision_cache
+
+    cache = VisionFeatureCache(CameraConfig(width=32, height=32), cache_dir=tmp_path)
+    scene = load_scene("FloorPlan4")
+    centers = scene.aabb_center.copy()
+    centers[len(centers) // 2, 0] += 1e-6  # below what a printed summary of the array shows
+    changed = dataclasses.replace(scene, aabb_center=centers, source=None)
+    assert cache.key(changed) != cache.key(dataclasses.replace(scene, source=None))
+    values = scene.vis_values * 0.5  # not rendered: the same features
+    assert cache.key(dataclasses.replace(scene, vis_values=values)) == cache.key(scene)
+    path = tmp_path / "FloorPlan4.scene.npz"
+    save_scene(scene, path)
+    read = read_scene_file(path)
+    key = cache.key(read)
+    save_scene(changed, path)  # the file replaced after the scene was read
+    assert cache.key(read) == key != cache.key(read_scene_file(path))
+    built = []
+
+    def compute(self, s, label=""):
+        built.append(s)
+        return np.full((s.n_poses, 512), len(built), np.float32)
+
+    monkeypatch.setattr(vision_cache, "_MEMORY", {})
+    monkeypatch.setattr(VisionFeatureCache, "_compute", compute)
+    first = cache.features(read)
+    assert not np.array_equal(cache.features(read_scene_file(path)), first)
+    assert built == [read, built[1]] and built[1].fingerprint == changed.fingerprint

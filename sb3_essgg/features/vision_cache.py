@@ -8,11 +8,14 @@ only its trainable projection.
 
 Files: ``<cache_dir>/<key>/<scene>.npz`` (:data:`CACHE_SCHEMA`: ``features`` float32
 (n_poses, 512), their SHA-256, the key and the scene name), written atomically. The key hashes
-the scene file, the render settings (:class:`CameraConfig`) and the weights (the weights file's
-SHA-256, or the seed of the random initialisation), so changing any of them builds anew. A file
-that does not verify on load (empty, truncated, random bytes, NaN rows, rows changed or shifted
-so the checksum fails, another shape, key or scene) is rebuilt, with a warning naming the file
-and the reason: the features are derived data, so rebuilding loses nothing but time.
+what is rendered of the scene (:func:`rendered_digest`: its boxes, types and poses, whatever
+file they came from, so a scene file replaced after it was read cannot file its old features
+under its new content), the render settings (:class:`CameraConfig`) and the weights (the
+weights file's SHA-256, or the seed of the random initialisation), so changing any of them
+builds anew. A file that does not verify on load
+(empty, truncated, random bytes, NaN rows, rows changed or shifted so the checksum fails,
+another shape, key or scene) is rebuilt, with a warning naming the file and the reason: the
+features are derived data, so rebuilding loses nothing but time.
 Default ``cache_dir``: ``$ESSGG_CACHE_DIR`` or ``~/.cache/sb3_essgg/vision``.
 """
 
@@ -85,9 +88,10 @@ class VisionFeatureCache:
         self._backbone: torch.nn.Module | None = None
 
     def key(self, scene: Scene) -> str:
-        """Hash of (scene file, render settings, weights)."""
-        scene_tag = _file_digest(scene.source) if scene.source else repr(scene.to_arrays())
-        text = f"{scene_tag}|{self.camera!r}|{self._weights_tag}|resnet18-avgpool"
+        """Hash of (what is rendered of the scene, render settings, weights):
+        :func:`rendered_digest`, not the file the scene was read from (which may have changed
+        since) nor a summary of its arrays."""
+        text = f"{rendered_digest(scene)}|{self.camera!r}|{self._weights_tag}|resnet18-avgpool"
         return hashlib.sha256(text.encode()).hexdigest()[:20]
 
     def _model(self) -> torch.nn.Module:
@@ -176,6 +180,16 @@ class VisionFeatureCache:
             raise ValueError(f"{where}: field 'features' does not match its SHA-256 checksum "
                              "(rows changed, shifted or damaged)")
         return feats
+
+
+def rendered_digest(scene: Scene) -> str:
+    """SHA-256 of every input of the scene's renders: the object boxes and types and the
+    poses (position and heading of each), exactly; the visibility table and relations, which
+    no render shows, are left out (a scene under other visibility parameters shares its
+    features)."""
+    poses = np.array([scene.pose(p) for p in range(scene.n_poses)], dtype=np.float64)
+    return hashlib.sha256(b"".join(_array_digest(a).encode() for a in (
+        scene.aabb_min, scene.aabb_max, np.asarray(scene.object_types), poses))).hexdigest()
 
 
 def _array_digest(a: np.ndarray) -> str:

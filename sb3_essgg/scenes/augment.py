@@ -19,14 +19,20 @@ on which a policy that learned the training kitchens' orientation ("turn left fi
 
 from __future__ import annotations
 
-import hashlib
 import os
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
 
-from sb3_essgg.scenes.scene import N_HEADINGS, RELATION_TYPES, Scene, save_scene
+from sb3_essgg.scenes.scene import (
+    N_HEADINGS,
+    RELATION_TYPES,
+    Scene,
+    read_scene_file,
+    save_scene,
+)
 
 #: The 8 symmetries as (mirror, quarter_turns); (False, 0) is the identity.
 D4: tuple[tuple[bool, int], ...] = tuple((m, r) for m in (False, True) for r in range(4))
@@ -109,23 +115,45 @@ def _cache_dir() -> Path:
 
 def symmetric_variant_paths(scenes: Sequence[Scene], out_dir: str | os.PathLike | None = None
                             ) -> list[str]:
-    """Every scene of ``scenes`` under all 8 symmetries as ``.scene.npz`` files (written once,
-    keyed by the source file's content) and their paths, each kitchen's original first. By
-    split name: :func:`sb3_essgg.scenes.catalog.symmetric_scene_paths` (evaluation, the
-    ``test-d4`` split) and :func:`~sb3_essgg.scenes.catalog.augmented_scene_paths` (training,
-    refuses the test kitchens)."""
+    """Every scene of ``scenes`` under all 8 symmetries as ``.scene.npz`` files and their
+    paths, each kitchen's original first. A file is named by its kitchen, symmetry and the
+    scene's content (:attr:`~sb3_essgg.scenes.scene.Scene.fingerprint`, file or in-memory
+    scene alike), written once and checked on every later use: a file that is unreadable or
+    is not the transform of this scene (stale, built by other code, or replaced) is rebuilt
+    with a warning naming it. By split name:
+    :func:`sb3_essgg.scenes.catalog.symmetric_scene_paths` (evaluation, the ``test-d4``
+    split) and :func:`~sb3_essgg.scenes.catalog.augmented_scene_paths` (training, refuses the
+    test kitchens)."""
     out = Path(out_dir) if out_dir is not None else _cache_dir()
     out.mkdir(parents=True, exist_ok=True)
     paths: list[str] = []
     for scene in scenes:
-        digest = hashlib.sha1(Path(scene.source).read_bytes()).hexdigest()[:10] \
-            if scene.source else "mem"
+        digest = scene.fingerprint[:10]
         for mirror, turns in D4:
             if not mirror and turns == 0:
                 paths.append(scene.source or scene.name)
                 continue
             path = out / f"{scene.name}@{symmetry_tag(mirror, turns)}_{digest}.scene.npz"
-            if not path.is_file():
-                save_scene(transform_scene(scene, mirror, turns), path)
+            variant = transform_scene(scene, mirror, turns)
+            stale = _stale_variant(path, variant)
+            if stale is not None:
+                if path.exists():
+                    warnings.warn(f"augmented scene file {str(path)!r} {stale}; rebuilding it",
+                                  stacklevel=2)
+                save_scene(variant, path)
             paths.append(str(path))
     return paths
+
+
+def _stale_variant(path: Path, variant: Scene) -> str | None:
+    """Why the file at ``path`` is not ``variant`` (None when it is)."""
+    if not path.is_file():
+        return "is missing"
+    try:
+        stored = read_scene_file(path)
+    except ValueError as exc:
+        return f"is unreadable ({exc})"
+    if stored.fingerprint != variant.fingerprint:
+        return (f"is not the {variant.name} transform of its source scene (stale: built "
+                "from another scene or by other code)")
+    return None
