@@ -82,6 +82,30 @@ def read_file(path: PathLike, load: Callable[[Path], T], what: str, fix: str) ->
                                f"({type(exc).__name__}: {exc}); {fix}") from exc
 
 
+def read_csv_table(path: PathLike, what: str, fix: str, columns: tuple[str, ...] = (),
+                   numeric: tuple[str, ...] = (), dtype: dict[str, Any] | None = None
+                   ) -> pd.DataFrame:
+    """The CSV table in ``path`` through :func:`read_file`, with a
+    :class:`CorruptFileError` naming the file when it lacks one of ``columns`` or a
+    ``numeric`` column holds a value that is not a number (the first such line named)."""
+    import pandas as pd
+
+    df = read_file(path, lambda p: pd.read_csv(p, dtype=dtype), what, fix)
+    missing = [c for c in columns if c not in df.columns]
+    if missing:
+        raise CorruptFileError(f"{what} {str(path)!r}: missing columns {missing} (it has "
+                               f"{list(df.columns)}); {fix}")
+    for column in numeric:
+        values = pd.to_numeric(df[column], errors="coerce")
+        bad = values.isna() & df[column].notna()
+        if bad.any():
+            row = int(bad.to_numpy().argmax())
+            raise CorruptFileError(f"{what} {str(path)!r} line {row + 2}: column {column!r} "
+                                   f"holds {df[column].iloc[row]!r}, not a number; {fix}")
+        df[column] = values
+    return df
+
+
 def read_json(path: PathLike, what: str, fix: str) -> Any:
     """The JSON value in ``path`` (UTF-8), through :func:`read_file`."""
     return read_file(path, lambda p: json.loads(p.read_text(encoding="utf-8")), what, fix)

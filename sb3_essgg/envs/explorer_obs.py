@@ -45,12 +45,15 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from sb3_essgg.envs.explorer_reward import env_name
 from sb3_essgg.envs.motion import AHEAD, heading_of, move_target
 
 MAP_CHANNELS = ("visited", "looked_ahead", "looked_right", "looked_back", "looked_left",
                 "blocked", "in_view", "seen_objects", "underseen_objects")
 SCALARS = ("t_frac", "gssg_nodes", "seen_frac", "underseen", "move_ok", "pose_revisit")
 N_LAST_ACTIONS = 16
+#: The env's observation keys the wrapper reads.
+NEEDED_KEYS = ("pose", "gssg_node_features", "gssg_node_mask", "last_action")
 #: Half-size of the allocentric memory in cells (covers ±16 m from the start: every kitchen).
 WORLD_RADIUS = 64
 #: Metres a map or view cone needs to cover the largest shipped kitchen from any cell of it:
@@ -115,13 +118,20 @@ class ExplorerObservation(gym.ObservationWrapper):
             fit the largest kitchen in the memory.
         keep_graphs: keep the env's observation keys beside ``map`` and ``scalars``.
 
-    Bad arguments raise a ValueError naming the argument and its allowed range.
+    Bad arguments raise a ValueError naming the argument and its allowed range; an env without
+    the observation keys it reads (:data:`NEEDED_KEYS`) or a ``max_steps`` a ValueError naming
+    the wrapper and the env.
 
     The episode length cap for ``t / max_steps`` is the env's ``max_steps`` setting.
     """
 
     def __init__(self, env: gym.Env, radius: int = 16, view_depth: int = 6,
                  grid_size: float = 0.25, keep_graphs: bool = False) -> None:
+        space = getattr(env, "observation_space", None)
+        if not isinstance(env, gym.Env) or not isinstance(space, spaces.Dict):
+            raise ValueError(f"ExplorerObservation needs an ESSGG-v0 env (a Dict observation "
+                             f"with the keys {list(NEEDED_KEYS)}), got {env_name(env)} with a "
+                             f"{type(space).__name__} observation space")
         super().__init__(env)
         self.keep_graphs = bool(keep_graphs)
         finest = KITCHEN_SPAN_M / WORLD_RADIUS
@@ -137,10 +147,13 @@ class ExplorerObservation(gym.ObservationWrapper):
                f"{KITCHEN_SPAN_M:g} m, from any cell of it")
         self.radius = _check_cells("radius", radius, 1, cap, why)
         self.view_depth = _check_cells("view_depth", view_depth, 0, cap, why)
-        for key in ("pose", "gssg_node_features", "gssg_node_mask", "last_action"):
-            if key not in env.observation_space.spaces:
+        for key in NEEDED_KEYS:
+            if key not in space.spaces:
                 raise ValueError(f"ExplorerObservation needs the observation key {key!r}; "
-                                 f"the env has {sorted(env.observation_space.spaces)}")
+                                 f"the env {env_name(env)} has {sorted(space.spaces)}")
+        if not isinstance(getattr(env.unwrapped, "max_steps", None), numbers.Integral):
+            raise ValueError(f"ExplorerObservation needs the env's step cap max_steps (an "
+                             f"ESSGG-v0 setting); {env_name(env)} has none")
         self.max_steps = int(env.unwrapped.max_steps)
         s = 2 * self.radius + 1
         own = dict(env.observation_space.spaces) if self.keep_graphs else {}

@@ -19,7 +19,27 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
-import numpy as np
+
+from sb3_essgg.arguments import checked
+from sb3_essgg.envs.essgg_env import ESSGGEnv
+
+
+def env_name(env: object) -> str:
+    """How an error names ``env``: its base class and its registered id, e.g.
+    ``CartPoleEnv (CartPole-v1)``."""
+    base = env.unwrapped if isinstance(env, gym.Env) else env
+    spec = getattr(getattr(env, "spec", None), "id", None)
+    return f"{type(base).__name__}{f' ({spec})' if spec else ''}"
+
+
+def essgg_base(env: object, wrapper: str) -> ESSGGEnv:
+    """The ``ESSGG-v0`` env under ``env`` (any wrappers around it), which ``wrapper`` reads;
+    a ValueError naming the wrapper and what it got for any other env."""
+    base = env.unwrapped if isinstance(env, gym.Env) else env
+    if not isinstance(base, ESSGGEnv):
+        raise ValueError(f"{wrapper} needs an ESSGG-v0 env (sb3_essgg.envs.ESSGGEnv, in any "
+                         f"wrappers), got {env_name(env)}")
+    return base
 
 
 class RecallReward(gym.Wrapper):
@@ -29,19 +49,20 @@ class RecallReward(gym.Wrapper):
         env: an ``ESSGG-v0`` env (any wrapper around it).
         rho: per-step cost, every step (Stop included).
         beta: weight of the mean-visibility gain (partial progress on under-seen objects).
+
+    Another env, or a ``rho`` / ``beta`` that is not a finite number ≥ 0 (NaN, a string such
+    as ``'0.01'``), is a ValueError naming it.
     """
 
     def __init__(self, env: gym.Env, rho: float = 0.01, beta: float = 0.1) -> None:
+        self.base = essgg_base(env, "RecallReward")
         super().__init__(env)
-        if not (np.isfinite(rho) and rho >= 0):
-            raise ValueError(f"rho={rho!r}: expected a finite number ≥ 0")
-        if not (np.isfinite(beta) and beta >= 0):
-            raise ValueError(f"beta={beta!r}: expected a finite number ≥ 0")
-        self.rho, self.beta = float(rho), float(beta)
+        self.rho = checked("rho", rho, low=0)
+        self.beta = checked("beta", beta, low=0)
         self._last = 0.0
 
     def _potential(self) -> float:
-        st = self.env.unwrapped.state
+        st = self.base.state
         return float(st.node_recall + self.beta * st.V.sum() / st.scene.n_objects)
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:

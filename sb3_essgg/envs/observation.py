@@ -186,3 +186,20 @@ class GSSGArrays:
         """Copies of the six padded arrays, keyed ``{prefix}_{GRAPH_KEYS[i]}``."""
         parts = (self._types, self._feats, self._mask, self._eidx, self._etype, self._emask)
         return {f"{prefix}_{key}": a.copy() for key, a in zip(GRAPH_KEYS, parts, strict=True)}
+
+
+def check_observation_keys(observation: object, space: spaces.Space, who: str) -> None:
+    """A ValueError naming ``who`` and the missing and unexpected keys when ``observation``
+    is not a dict with exactly the keys of the ``Dict`` ``space`` (nothing for other spaces)."""
+    if not isinstance(space, spaces.Dict):
+        return
+    want = list(space.spaces)
+    if not isinstance(observation, dict):
+        raise ValueError(f"{who}: expected an observation dict with the keys {want}, got "
+                         f"{type(observation).__name__}")
+    missing = [k for k in want if k not in observation]
+    unexpected = sorted(map(str, set(observation) - set(want)))
+    if missing or unexpected:
+        raise ValueError(f"{who}: the observation's keys do not match the policy's "
+                         f"observation space: missing {missing}, unexpected {unexpected} "
+                         f"(expected {want})")

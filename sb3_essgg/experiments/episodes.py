@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from sb3_essgg.io import CorruptFileError, atomic_open, read_file
+from sb3_essgg.io import CorruptFileError, atomic_open, read_csv_table
 from sb3_essgg.metrics import aggregate
 
 METRICS = ("node_recall", "steps", "edge_recall", "path_length", "move_success_rate", "return")
@@ -124,12 +124,8 @@ def read_table(path: Path) -> pd.DataFrame:
     """A table written by :func:`write_table`; :class:`~sb3_essgg.io.CorruptFileError` (a
     ValueError) naming the file if it does not parse or lacks the episode columns."""
     # A hash of digits and 'e' only would otherwise read as a number.
-    df = read_file(path, lambda p: pd.read_csv(p, dtype={HASH_COLUMN: str}), "episode table",
-                   _FIX)
-    missing = [c for c in ("episode", "scene", "node_recall", "steps") if c not in df.columns]
-    if missing:
-        raise CorruptFileError(f"episode table {str(path)!r}: missing columns {missing}; {_FIX}")
-    return df
+    return read_csv_table(path, "episode table", _FIX,
+                          ("episode", "scene", "node_recall", "steps"), dtype={HASH_COLUMN: str})
 
 
 def check_table(path: Path, settings_hash: str | None, episodes: int | None

@@ -24,6 +24,7 @@ from pathlib import Path
 import pandas as pd
 
 from sb3_essgg.experiments.episodes import write_table
+from sb3_essgg.io import read_csv_table
 from sb3_essgg.scripts import run_command
 
 RECALL_TOLERANCE = 0.03
@@ -51,6 +52,12 @@ COLUMNS = ["agent", "visibility_update", "split", "seeds", "node_recall", "node_
            "thesis_node_recall", "thesis_node_recall_std", "recall_diff", "steps", "steps_std",
            "thesis_steps", "thesis_steps_std", "steps_diff", "steps_for_score_1",
            "thesis_steps_for_score_1", "reproduced"]
+
+#: The columns of a report's ``results.csv`` the comparison reads.
+RESULTS_COLUMNS = ("who", "kind", "split", "visibility_update", "seed", "node_recall", "steps",
+                   "steps_for_score_1")
+RESULTS_FIX = ("give the results.csv a report wrote (python -m sb3_essgg.experiments.report), "
+               "or write the report again")
 
 
 def thesis_table(per_seed: pd.DataFrame) -> pd.DataFrame:
@@ -112,8 +119,13 @@ def thesis_lines(table: pd.DataFrame) -> list[str]:
 
 def merged_results(paths: list[Path]) -> pd.DataFrame:
     """The agents' per-seed rows of several reports' ``results.csv``, refusing an agent's seed
-    that two of them hold (it would count twice; baselines shared by reports are dropped)."""
-    frames = [pd.read_csv(p).assign(_file=str(p)) for p in paths]
+    that two of them hold (it would count twice; baselines shared by reports are dropped). A
+    file that does not parse, lacks one of :data:`RESULTS_COLUMNS` or holds a value that is
+    not a number in a metric column is a :class:`~sb3_essgg.io.CorruptFileError` naming the
+    file (and the column, and the line)."""
+    frames = [read_csv_table(p, "report results table", RESULTS_FIX, RESULTS_COLUMNS,
+                             numeric=("seed", "node_recall", "steps", "steps_for_score_1")
+                             ).assign(_file=str(p)) for p in paths]
     rows = pd.concat(frames, ignore_index=True)
     rows = rows[rows["kind"] == "agent"]
     key = ["who", "split", "visibility_update", "seed"]

@@ -31,6 +31,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.common.type_aliases import PyTorchObs, Schedule
 from torch import nn
 
+from sb3_essgg.envs.observation import check_observation_keys
 from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.policies.cores import SEQUENCE_MODELS, SeqState, make_core
 from sb3_essgg.policies.joint_action import JointCategoricalDistribution
@@ -267,6 +268,13 @@ class SequenceActorCriticPolicy(ActorCriticPolicy):
                  deterministic: bool = False) -> tuple[torch.Tensor, SeqState]:
         dist, state = self.get_distribution(observation, state, episode_starts)
         return dist.get_actions(deterministic=deterministic), state
+
+    def obs_to_tensor(self, observation: np.ndarray | dict[str, np.ndarray]
+                      ) -> tuple[PyTorchObs, bool]:
+        """SB3's conversion, after checking the observation's keys: a missing or unexpected
+        key is a ValueError naming them (not a bare KeyError from inside SB3)."""
+        check_observation_keys(observation, self.observation_space, f"{type(self).__name__}")
+        return super().obs_to_tensor(observation)
 
     def predict(self, observation: np.ndarray | dict[str, np.ndarray],
                 state: tuple[np.ndarray, ...] | None = None,

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from sb3_essgg.arguments import checked
 from sb3_essgg.features.map_encoder import MapEncoder
 from sb3_essgg.zoo.blocks import METRICS_CALLBACK, MONITOR_KWARGS, env_kwargs
 
@@ -20,6 +21,16 @@ REWARDS = ("recall", "thesis")
 #: PPO's values shared by the map and the graph explorers.
 EXPLORER_PPO = {"n_epochs": 4, "learning_rate": 3e-4, "gamma": 0.99, "gae_lambda": 0.95,
                 "clip_range": 0.2, "ent_coef": 0.01, "vf_coef": 0.5, "max_grad_norm": 0.5}
+
+
+def recall_reward(rho: float, beta: float = 0.1) -> dict[str, Any]:
+    """The zoo ``env_wrapper`` entry of :class:`RecallReward` with these weights, checked
+    here (a finite number ≥ 0 each, not a string: a ValueError naming ``rho`` or ``beta``)
+    so a bad config fails when it is built, not when the first env is made. The values are
+    kept as given (the config, and so its settings hash, stays as before)."""
+    checked("rho", rho, low=0)
+    checked("beta", beta, low=0)
+    return {REWARD_WRAPPER: {"rho": rho, "beta": beta}}
 
 
 def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "recall",
@@ -54,7 +65,7 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
         scenes = augmented_scene_paths("train")
     wrappers: list[Any] = [{OBS_WRAPPER: {"radius": radius, "view_depth": view_depth}}]
     if reward == "recall":
-        wrappers.append({REWARD_WRAPPER: {"rho": rho, "beta": beta}})
+        wrappers.append(recall_reward(rho, beta))
     return {"ESSGG-v0": {
         "policy": "MultiInputPolicy",
         "n_timesteps": n_timesteps,

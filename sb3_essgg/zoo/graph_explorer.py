@@ -30,7 +30,7 @@ from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.features.extractor import GRAPHS, PLACES
 from sb3_essgg.features.graph_map import GraphMapExtractor
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS, SB3_CALLBACKS, env_kwargs
-from sb3_essgg.zoo.explorer import EXPLORER_PPO, OBS_WRAPPER, REWARD_WRAPPER
+from sb3_essgg.zoo.explorer import EXPLORER_PPO, OBS_WRAPPER, recall_reward
 from sb3_essgg.zoo.thesis import thesis_hyperparams
 
 #: The graph explorers' sizes: HGT width and layers, the memory core's width.
@@ -99,7 +99,7 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
         graph_kwargs["scalars"] = True
     extractor: dict[str, Any] = {"features_extractor_class": ESSGGExtractor,
                                  "features_extractor_kwargs": graph_kwargs}
-    wrappers: list[Any] = [{REWARD_WRAPPER: {"rho": rho, "beta": beta}}]
+    wrappers: list[Any] = [recall_reward(rho, beta)]
     if with_map:
         extractor = {"features_extractor_class": GraphMapExtractor,
                      "features_extractor_kwargs": {"graph_kwargs": graph_kwargs}}
@@ -166,5 +166,5 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
     if normalize_advantage:
         block["normalize_advantage"] = True
     if rho is not None:
-        block["env_wrapper"] = {REWARD_WRAPPER: {"rho": rho, "beta": 0.1}}
+        block["env_wrapper"] = recall_reward(rho)
     return block

@@ -18,7 +18,7 @@ from sb3_essgg.zoo.blocks import (
     env_kwargs,
     policy_kwargs,
 )
-from sb3_essgg.zoo.explorer import REWARD_WRAPPER
+from sb3_essgg.zoo.explorer import recall_reward
 
 #: Per algorithm: the zoo policy and the values that differ between the three.
 _ALGO_VALUES: dict[str, dict[str, Any]] = {
@@ -63,7 +63,7 @@ def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, wi
     }
     wrappers: list[Any] = [CACHED_VISION] if vision == "cached" else []
     if recall_rho is not None:
-        wrappers.append({REWARD_WRAPPER: {"rho": recall_rho, "beta": 0.1}})
+        wrappers.append(recall_reward(recall_rho))
     if wrappers:  # the zoo takes one wrapper as itself or several as a list
         block["env_wrapper"] = wrappers[0] if len(wrappers) == 1 else wrappers
     return block
