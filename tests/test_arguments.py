@@ -1,5 +1,6 @@
-"""Numeric command-line arguments: NaN, infinity, negatives, zero and text are argparse errors
-(one line naming the argument, the value and the range, exit status 2) before any work."""
+"""Numeric command-line arguments (the experiments' commands, the tuning flags of train.py and
+the tuning report): NaN, infinity, negatives, zero and text are argparse errors (one line naming
+the argument, the value and the range, exit status 2) before any work."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ import pytest
 from sb3_essgg.arguments import count, index, number
 from sb3_essgg.experiments import ablation, optimal_length, report, training_curve
 from sb3_essgg.experiments.optimal_length import best_lengths
+from sb3_essgg.tuning import report as tuning_report
+from sb3_essgg.tuning.options import split_tuning_argv
 
 
 def test_number_refuses_what_float_lets_through():
@@ -44,6 +47,21 @@ def test_number_refuses_what_float_lets_through():
     (training_curve.main, ["--algo", "a2c", "--out", "x.png"], "--exp-id", "-1",
      "an integer ≥ 0"),
     (ablation.main, ["--out", "out"], "--workers", "0", "an integer ≥ 1"),
+    (split_tuning_argv, ["-optimize"], "--seeds-per-trial", "0", "an integer ≥ 1"),
+    (split_tuning_argv, [], "--seeds-per-trial", "two", "an integer ≥ 1"),
+    (split_tuning_argv, [], "--target-steps", "nan", "a finite number > 0"),
+    (split_tuning_argv, [], "--target-steps", "0", "a finite number > 0"),
+    (split_tuning_argv, [], "--length-window", "inf", "a finite number > 0"),
+    (split_tuning_argv, [], "--length-window", "-5", "a finite number > 0"),
+    (split_tuning_argv, [], "--length-floor", "1.5", "a finite number in [0, 1]"),
+    (split_tuning_argv, [], "--length-floor", "nan", "a finite number in [0, 1]"),
+    (split_tuning_argv, [], "--objective-evals", "0", "an integer ≥ 1"),
+    (split_tuning_argv, [], "--heartbeat-interval", "-60", "an integer ≥ 1"),
+    (split_tuning_argv, [], "--grace-period", "0", "an integer ≥ 1"),
+    (split_tuning_argv, [], "--max-retry", "-1", "an integer ≥ 0"),
+    (split_tuning_argv, [], "--max-retry", "1.5", "an integer ≥ 0"),
+    (tuning_report.main, ["--storage", "x.db", "--study-name", "s"], "--top-k", "0",
+     "an integer ≥ 1"),
 ])
 def test_bad_numbers_are_one_line_usage_errors_before_any_work(main, argv, flag, bad, expected,
                                                                capsys, tmp_path, monkeypatch):

@@ -114,8 +114,9 @@ def test_tuning_flags_are_removed_and_optimize_gets_defaults():
              "--study-name", "s"]
     assert split_tuning_argv(given)[0] == given
     assert split_tuning_argv(["--algo", "a2c"])[0] == ["--algo", "a2c"]  # training: unchanged
-    with pytest.raises(ValueError, match="--seeds-per-trial"):
+    with pytest.raises(SystemExit) as exit_:  # a usage error (more: tests/test_arguments.py)
         split_tuning_argv(["--seeds-per-trial", "0"])
+    assert exit_.value.code == 2
 
 
 def test_storage_settings_and_redaction(tmp_path):

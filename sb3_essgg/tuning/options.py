@@ -3,6 +3,8 @@
 They are read (and removed) before rl-zoo3 parses ``sys.argv``; with ``-optimize`` three zoo
 flags also get this project's defaults when absent: ``--eval-episodes 25`` (the thesis's
 blocks), ``--storage sqlite:///<-f>/optuna/essgg.db`` and ``--study-name <algo>-<config>``.
+Their numbers go through :mod:`sb3_essgg.arguments`: NaN, infinity, text or a value out of
+range is an argparse error naming the flag and the range (exit status 2), before any trial.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from sb3_essgg.arguments import count, index, number
 from sb3_essgg.tuning.objective import LengthObjective
 from sb3_essgg.tuning.storage import default_storage_url
 from sb3_essgg.zoo.samplers import SearchSpace
@@ -62,16 +65,17 @@ class TuningOptions:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="train.py (tuning flags)", add_help=False,
                                 allow_abbrev=False)
-    p.add_argument("--seeds-per-trial", type=int, default=1)
-    p.add_argument("--target-steps", type=float, default=25.0)
-    p.add_argument("--length-window", type=float, default=5.0)
-    p.add_argument("--length-floor", type=float, default=0.9)
-    p.add_argument("--objective-evals", type=int, default=2)
+    positive = number(float, low=0, low_open=True)
+    p.add_argument("--seeds-per-trial", type=count, default=1)
+    p.add_argument("--target-steps", type=positive, default=25.0)
+    p.add_argument("--length-window", type=positive, default=5.0)
+    p.add_argument("--length-floor", type=number(float, low=0, high=1), default=0.9)
+    p.add_argument("--objective-evals", type=count, default=2)
     p.add_argument("--step-penalty-range", default="coarse")
     p.add_argument("--sample-lr", action="store_true")
-    p.add_argument("--heartbeat-interval", type=int, default=60)
-    p.add_argument("--grace-period", type=int, default=None)
-    p.add_argument("--max-retry", type=int, default=1)
+    p.add_argument("--heartbeat-interval", type=count, default=60)  # seconds
+    p.add_argument("--grace-period", type=count, default=None)  # seconds
+    p.add_argument("--max-retry", type=index, default=1)
     p.add_argument("--enqueue-defaults", action="store_true")
     return p
 

@@ -27,6 +27,7 @@ import optuna  # noqa: E402
 import pandas as pd  # noqa: E402
 from optuna.trial import TrialState  # noqa: E402
 
+from sb3_essgg.arguments import count  # noqa: E402
 from sb3_essgg.scripts import run_command  # noqa: E402
 from sb3_essgg.tuning.manager import DEFAULTS_ATTR, PROTOCOL_ATTR  # noqa: E402
 from sb3_essgg.tuning.storage import open_study_storage, redact  # noqa: E402
@@ -201,10 +202,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     p.add_argument("--study-name", required=True)
     p.add_argument("--out", type=Path, default=None,
                    help="folder (default: logs/optuna/report_<study-name>)")
-    p.add_argument("--top-k", type=int, default=10)
+    p.add_argument("--top-k", type=count, default=10)
     args = p.parse_args(argv)
-    if args.top_k < 1:
-        p.error(f"--top-k {args.top_k}: expected ≥ 1")
     out = args.out or Path("logs/optuna") / f"report_{args.study_name}"
     summary = report(args.storage, args.study_name, out, args.top_k)
     print(f"wrote {out}/summary.md ({sum(summary['counts'].values())} trials)")
