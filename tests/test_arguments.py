@@ -32,6 +32,9 @@ def test_number_refuses_what_float_lets_through():
         with pytest.raises(argparse.ArgumentTypeError, match="expected an integer ≥ 1"):
             count(text)
 
+ONE, ZERO = "an integer ≥ 1", "an integer ≥ 0"
+POSITIVE, FRACTION = "a finite number > 0", "a finite number in [0, 1]"
+
 
 @pytest.mark.parametrize("main, argv, flag, bad, expected", [
     (optimal_length.main, [], "--rho", "nan", "a finite number ≥ 0"),
@@ -47,19 +50,13 @@ def test_number_refuses_what_float_lets_through():
     (training_curve.main, ["--algo", "a2c", "--out", "x.png"], "--exp-id", "-1",
      "an integer ≥ 0"),
     (ablation.main, ["--out", "out"], "--workers", "0", "an integer ≥ 1"),
-    (split_tuning_argv, ["-optimize"], "--seeds-per-trial", "0", "an integer ≥ 1"),
-    (split_tuning_argv, [], "--seeds-per-trial", "two", "an integer ≥ 1"),
-    (split_tuning_argv, [], "--target-steps", "nan", "a finite number > 0"),
-    (split_tuning_argv, [], "--target-steps", "0", "a finite number > 0"),
-    (split_tuning_argv, [], "--length-window", "inf", "a finite number > 0"),
-    (split_tuning_argv, [], "--length-window", "-5", "a finite number > 0"),
-    (split_tuning_argv, [], "--length-floor", "1.5", "a finite number in [0, 1]"),
-    (split_tuning_argv, [], "--length-floor", "nan", "a finite number in [0, 1]"),
-    (split_tuning_argv, [], "--objective-evals", "0", "an integer ≥ 1"),
-    (split_tuning_argv, [], "--heartbeat-interval", "-60", "an integer ≥ 1"),
-    (split_tuning_argv, [], "--grace-period", "0", "an integer ≥ 1"),
-    (split_tuning_argv, [], "--max-retry", "-1", "an integer ≥ 0"),
-    (split_tuning_argv, [], "--max-retry", "1.5", "an integer ≥ 0"),
+    *[(split_tuning_argv, ["-optimize"], flag, bad, expected) for flag, bad, expected in (
+        ("--seeds-per-trial", "0", ONE), ("--seeds-per-trial", "two", ONE),
+        ("--target-steps", "nan", POSITIVE), ("--target-steps", "0", POSITIVE),
+        ("--length-window", "inf", POSITIVE), ("--length-window", "-5", POSITIVE),
+        ("--length-floor", "1.5", FRACTION), ("--length-floor", "nan", FRACTION),
+        ("--objective-evals", "0", ONE), ("--heartbeat-interval", "-60", ONE),
+        ("--grace-period", "0", ONE), ("--max-retry", "-1", ZERO), ("--max-retry", "1.5", ZERO))],
     (tuning_report.main, ["--storage", "x.db", "--study-name", "s"], "--top-k", "0",
      "an integer ≥ 1"),
 ])
