@@ -1,9 +1,11 @@
 """The acting memo of node states (sb3_essgg/features/state_memo.py): inside an acting scope
 the features it gives equal a fresh computation's and it is really reused; a scope starts and
-ends empty (exceptions included); outside a scope it never serves, whatever changed the weights
-(param.data writes, functional_call, optimiser steps, load_state_dict, in-place edits); a call
-with gradients or in training mode computes afresh and ends the scope; its keys are exact. The
-rollout collections that enter the scope: tests/test_acting_memo_rollouts.py."""
+ends empty (exceptions included) and a guarded one ends when its guard fails; outside a scope it
+never serves, whatever changed the weights (param.data writes, functional_call, optimiser steps,
+load_state_dict, in-place edits); inside one an in-place edit, load_state_dict or a replaced
+parameter is detected and the next call equals a fresh one; a call with gradients or in
+training mode computes afresh and ends the scope; its keys are exact. The rollout collections
+that enter the scope: tests/test_acting_memo_rollouts.py."""
 
 from __future__ import annotations
 
