@@ -48,100 +48,157 @@ def run_command(entry: Callable[[], Any]) -> None:
         raise SystemExit(1) from None
 
 
+#: ``essgg <command>``: command → (module, function, what it does). Each also has its own
+#: console script ``essgg-<command>`` (below) and, but for the zoo's, a ``python -m`` form.
+COMMANDS: dict[str, tuple[str, str, str]] = {
+    "train": ("sb3_essgg.zoo.cli", "train_main", "rl-zoo3 training (python train.py)"),
+    "tune": ("sb3_essgg.zoo.cli", "train_main", "rl-zoo3 training with -optimize (Optuna)"),
+    "enjoy": ("sb3_essgg.zoo.cli", "enjoy_main", "rl-zoo3 playback (python enjoy.py)"),
+    "record-video": ("sb3_essgg.zoo.cli", "record_video_main", "rl-zoo3 video recording"),
+    "evaluate": ("sb3_essgg.evaluate", "main", "evaluate an agent or a zoo checkpoint"),
+    "run": ("sb3_essgg.experiments.ablation", "main",
+            "train, evaluate and report a preset (the experiment runner)"),
+    "report": ("sb3_essgg.experiments.report", "main", "the report of an experiment folder"),
+    "archive": ("sb3_essgg.experiments.archive", "main", "keep finished runs without checkpoints"),
+    "thesis-tables": ("sb3_essgg.experiments.thesis_tables", "main",
+                      "Tables 3-7 against the thesis over several reports"),
+    "optimal-length": ("sb3_essgg.experiments.optimal_length", "main",
+                       "the episode length the thesis reward pays for"),
+    "plot": ("sb3_essgg.experiments.training_curve", "main", "Node Recall over training"),
+    "tuning-report": ("sb3_essgg.tuning.report", "main", "the report of a tuning study"),
+    "demo": ("sb3_essgg.demo", "main", "record expert demonstrations"),
+    "generate-demos": ("sb3_essgg.expert.generate", "main", "the imitation data set"),
+    "pretrain": ("sb3_essgg.imitation.pretrain", "main", "behavioural cloning of the expert"),
+    "compare-warm-start": ("sb3_essgg.imitation.compare", "main",
+                           "A2C with and without the imitation warm start"),
+    "expert-report": ("sb3_essgg.expert.report", "main", "the oracle expert per kitchen"),
+    "convert": ("sb3_essgg.scenes.pipeline.convert", "main", "raw recordings to scene files"),
+    "build-thor": ("sb3_essgg.scenes.pipeline.build_thor", "main",
+                   "a scene file from a live AI2-THOR"),
+    "relations": ("sb3_essgg.scenes.pipeline.relations", "main",
+                  "re-extract and check the relations"),
+}
+
+
 def _main(module: str, function: str = "main") -> None:
     run_command(getattr(importlib.import_module(module), function))
 
 
+def _command(name: str) -> None:
+    module, function, _ = COMMANDS[name]
+    _main(module, function)
+
+
+def essgg() -> None:
+    """``essgg <command> [options]``: one command for every tool (:data:`COMMANDS`), as the
+    zoo's ``rl_zoo3`` does; ``essgg`` or ``essgg --help`` lists them, ``essgg <command> --help``
+    gives the command's own help."""
+    names = "\n".join(f"  {name:<20} {what}" for name, (*_, what) in COMMANDS.items())
+    usage = f"usage: essgg <command> [options]\n\ncommands:\n{names}"
+    args = sys.argv[1:]
+    if not args or args[0] in ("-h", "--help"):
+        print(usage)
+        return
+    name, rest = args[0], args[1:]
+    if name not in COMMANDS:
+        print(f"{usage}\n\nerror: unknown command {name!r}", file=sys.stderr)
+        raise SystemExit(2)
+    if name == "tune" and "-optimize" not in rest and "--optimize-hyperparameters" not in rest:
+        rest = ["-optimize", *rest]
+    sys.argv = [f"essgg {name}", *rest]
+    _command(name)
+
+
 def train() -> None:
     """``essgg-train``: ``python train.py`` (rl-zoo3 training)."""
-    _main("sb3_essgg.zoo.cli", "train_main")
+    _command("train")
 
 
 def enjoy() -> None:
     """``essgg-enjoy``: ``python enjoy.py`` (rl-zoo3 playback)."""
-    _main("sb3_essgg.zoo.cli", "enjoy_main")
+    _command("enjoy")
 
 
 def evaluate() -> None:
     """``essgg-evaluate``: ``python -m sb3_essgg.evaluate``."""
-    _main("sb3_essgg.evaluate")
+    _command("evaluate")
 
 
 def plot_training() -> None:
     """``essgg-plot-training``: ``python -m sb3_essgg.experiments.training_curve``."""
-    _main("sb3_essgg.experiments.training_curve")
+    _command("plot")
 
 
 def tuning_report() -> None:
     """``essgg-tuning-report``: ``python -m sb3_essgg.tuning.report``."""
-    _main("sb3_essgg.tuning.report")
+    _command("tuning-report")
 
 
 def demo() -> None:
     """``essgg-demo``: ``python -m sb3_essgg.demo``."""
-    _main("sb3_essgg.demo")
+    _command("demo")
 
 
 def convert() -> None:
     """``essgg-convert``: ``python -m sb3_essgg.scenes.pipeline.convert``."""
-    _main("sb3_essgg.scenes.pipeline.convert")
+    _command("convert")
 
 
 def build_thor() -> None:
     """``essgg-build-thor``: ``python -m sb3_essgg.scenes.pipeline.build_thor``."""
-    _main("sb3_essgg.scenes.pipeline.build_thor")
+    _command("build-thor")
 
 
 def relations() -> None:
     """``essgg-relations``: ``python -m sb3_essgg.scenes.pipeline.relations``."""
-    _main("sb3_essgg.scenes.pipeline.relations")
+    _command("relations")
 
 
 def expert_report() -> None:
     """``essgg-expert-report``: ``python -m sb3_essgg.expert.report``."""
-    _main("sb3_essgg.expert.report")
+    _command("expert-report")
 
 
 def generate_demos() -> None:
     """``essgg-generate-demos``: ``python -m sb3_essgg.expert.generate``."""
-    _main("sb3_essgg.expert.generate")
+    _command("generate-demos")
 
 
 def pretrain() -> None:
     """``essgg-pretrain``: ``python -m sb3_essgg.imitation.pretrain``."""
-    _main("sb3_essgg.imitation.pretrain")
+    _command("pretrain")
 
 
 def compare_warm_start() -> None:
     """``essgg-compare-warm-start``: ``python -m sb3_essgg.imitation.compare``."""
-    _main("sb3_essgg.imitation.compare")
+    _command("compare-warm-start")
 
 
 def ablation() -> None:
     """``essgg-ablation``: ``python -m sb3_essgg.experiments.ablation``."""
-    _main("sb3_essgg.experiments.ablation")
+    _command("run")
 
 
 def report() -> None:
     """``essgg-report``: ``python -m sb3_essgg.experiments.report``."""
-    _main("sb3_essgg.experiments.report")
+    _command("report")
 
 
 def archive() -> None:
     """``essgg-archive``: ``python -m sb3_essgg.experiments.archive``."""
-    _main("sb3_essgg.experiments.archive")
+    _command("archive")
 
 
 def thesis_tables() -> None:
     """``essgg-thesis-tables``: ``python -m sb3_essgg.experiments.thesis_tables``."""
-    _main("sb3_essgg.experiments.thesis_tables")
+    _command("thesis-tables")
 
 
 def optimal_length() -> None:
     """``essgg-optimal-length``: ``python -m sb3_essgg.experiments.optimal_length``."""
-    _main("sb3_essgg.experiments.optimal_length")
+    _command("optimal-length")
 
 
 def record_video() -> None:
     """``essgg-record-video``: ``python record_video.py`` (rl-zoo3 video recording)."""
-    _main("sb3_essgg.zoo.cli", "record_video_main")
+    _command("record-video")

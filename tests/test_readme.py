@@ -49,7 +49,7 @@ def _bash_commands(text: str) -> list[str]:
             words = shlex.split(part)
             while words and re.fullmatch(r"[A-Z_]+=\S*", words[0]):
                 words = words[1:]  # OMP_NUM_THREADS=1 …
-            if words and (words[0].endswith("python") or words[0].startswith("essgg-")):
+            if words and (words[0].endswith("python") or words[0].startswith("essgg")):
                 commands.append(shlex.join(words))
     return commands
 
@@ -68,7 +68,7 @@ def _run_until_parsed(words: list[str], monkeypatch: pytest.MonkeyPatch) -> None
         raise _Parsed
 
     monkeypatch.setattr(argparse.ArgumentParser, "parse_args", parse_and_stop)
-    if words[0].startswith("essgg-"):
+    if words[0].startswith("essgg"):
         target = _entry_points().get(words[0])
         assert target, f"{words[0]}: not a console script of pyproject.toml"
         module, func = target.split(":")

@@ -71,3 +71,25 @@ def test_bugs_and_debug_keep_the_traceback(capsys, monkeypatch):
     with pytest.raises(CorruptFileError, match="bad file"):
         scripts.run_command(user)
     assert capsys.readouterr().err == ""
+
+
+def test_one_essgg_command_dispatches_to_every_tool(capsys, monkeypatch):
+    monkeypatch.delenv("ESSGG_DEBUG", raising=False)
+    monkeypatch.setattr(sys, "argv", ["essgg", "--help"])
+    scripts.essgg()
+    listed = capsys.readouterr().out
+    assert all(f"  {name} " in listed for name in scripts.COMMANDS)
+    monkeypatch.setattr(sys, "argv", ["essgg", "trian"])
+    code, err = _exit(scripts.essgg, capsys)
+    assert code == 2 and err[-1] == "error: unknown command 'trian'"
+    monkeypatch.setattr(sys, "argv", ["essgg", "optimal-length", "--rho", "nan"])
+    code, err = _exit(scripts.essgg, capsys)  # the command's own parser, its own messages
+    assert code == 2 and err[-1].endswith("error: argument --rho: 'nan': expected a finite "
+                                          "number ≥ 0")
+    seen = []
+    monkeypatch.setattr(scripts, "_command", lambda name: seen.append((name, sys.argv[1:])))
+    monkeypatch.setattr(sys, "argv", ["essgg", "tune", "--algo", "a2c"])
+    scripts.essgg()
+    monkeypatch.setattr(sys, "argv", ["essgg", "run", "--preset", "smoke"])
+    scripts.essgg()
+    assert seen == [("tune", ["-optimize", "--algo", "a2c"]), ("run", ["--preset", "smoke"])]
