@@ -70,6 +70,11 @@ def _thesis_by_mode(agent: str, split: str) -> dict[str, float]:
             if (kinds == m).any()}
 
 
+def _verdict(checks: dict[str, bool], detail: str) -> dict:
+    return {"reproduced": all(checks.values()), "detail": detail,
+            "failed": [k for k, ok in checks.items() if not ok]}
+
+
 def a2c_verdict(agent: str, split: str, recall: np.ndarray, steps: np.ndarray) -> dict:
     """The A2C rule on our per-seed means ``recall`` / ``steps`` (one value per seed)."""
     t_recall, t_steps = (np.asarray(x, dtype=float) for x in THESIS_SEEDS[agent][split])
@@ -78,11 +83,9 @@ def a2c_verdict(agent: str, split: str, recall: np.ndarray, steps: np.ndarray) -
     outside = int(((recall < low - EPS) | (recall > high + EPS)).sum())
     checks = {"mean recall": abs(d_recall) <= A2C_RECALL[split] + EPS,
               "mean steps": abs(d_steps) <= A2C_STEPS + EPS, "every seed in range": outside == 0}
-    return {"reproduced": all(checks.values()),
-            "detail": (f"recall {d_recall:+.4f} (±{A2C_RECALL[split]}), steps {d_steps:+.1f} "
-                       f"(±{A2C_STEPS:g}), {outside} of {len(recall)} seeds outside "
-                       f"[{low:.3f}, {high:.3f}]"),
-            "failed": [k for k, ok in checks.items() if not ok]}
+    return _verdict(checks, f"recall {d_recall:+.4f} (±{A2C_RECALL[split]}), steps "
+                            f"{d_steps:+.1f} (±{A2C_STEPS:g}), {outside} of {len(recall)} seeds "
+                            f"outside [{low:.3f}, {high:.3f}]")
 
 
 def reinforce_verdict(agent: str, split: str, recall: np.ndarray, steps: np.ndarray) -> dict:
@@ -97,11 +100,9 @@ def reinforce_verdict(agent: str, split: str, recall: np.ndarray, steps: np.ndar
     checks = {"mode shares": bool(p >= ALPHA),
               "mode recall": all(abs(d) <= MODE_RECALL + EPS for d in recall_diffs.values())}
     diffs = ", ".join(f"{m} {d:+.4f}" for m, d in recall_diffs.items()) or "no mode in common"
-    return {"reproduced": all(checks.values()),
-            "detail": (f"cap / collapse seeds {table[0][0]} / {table[0][1]} of {len(steps)} vs "
-                       f"the thesis's {table[1][0]} / {table[1][1]} of 10 (Fisher p {p:.2f}); "
-                       f"recall by mode {diffs} (±{MODE_RECALL})"),
-            "failed": [k for k, ok in checks.items() if not ok]}
+    return _verdict(checks, f"cap / collapse seeds {table[0][0]} / {table[0][1]} of "
+                            f"{len(steps)} vs the thesis's {table[1][0]} / {table[1][1]} of 10 "
+                            f"(Fisher p {p:.2f}); recall by mode {diffs} (±{MODE_RECALL})")
 
 
 def seed_verdict(agent: str, split: str, recall: np.ndarray, steps: np.ndarray) -> dict:
