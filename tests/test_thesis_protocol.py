@@ -191,3 +191,32 @@ def test_with_episode_budget_keeps_the_blocks_callbacks():
     assert block["callback"] == "sb3_essgg.callbacks.EpisodeMetricsCallback"  # not modified
     assert with_episode_budget({}, 3)["callback"] == [
         {"sb3_essgg.callbacks.EpisodeBudget": {"max_episodes": 3}}]
+
+
+def test_thesis_blocks_run_the_thesis_code_protocol_and_keep_the_sb3_one():
+    from sb3_essgg.zoo.blocks import METRICS_CALLBACK
+    from sb3_essgg.zoo.thesis import thesis_hyperparams
+
+    a2c, reinforce = (thesis_hyperparams(algo, "lstm", "none")
+                      for algo in ("recurrent_a2c", "reinforce"))
+    for block in (a2c, reinforce):
+        assert block["n_episodes"] == 1 and block["n_envs"] == 1
+        assert block["policy_kwargs"]["joint_action"] is True
+        env = block["env_kwargs"]
+        assert (env["scene_sampling"], env["credit_start_view"], env["visibility"]) == (
+            "fixed", True, "thesis")
+        assert block["callback"] == [METRICS_CALLBACK, {
+            "sb3_essgg.callbacks.EpisodeBudget": {"max_episodes": 10_000}}]
+        assert block["n_timesteps"] == 400_000
+    assert reinforce["normalize_returns"] == "episode" and "normalize_returns" not in a2c
+    old_a2c, old_reinforce = (thesis_hyperparams(algo, "lstm", "none", protocol="sb3")
+                              for algo in ("recurrent_a2c", "reinforce"))
+    assert "n_episodes" not in old_a2c and old_a2c["n_steps"] == 40
+    assert old_reinforce["n_episodes"] == 10 and "normalize_returns" not in old_reinforce
+    for block in (old_a2c, old_reinforce):
+        assert "joint_action" not in block["policy_kwargs"]
+        assert block["env_kwargs"]["scene_sampling"] == "cycle"
+        assert "credit_start_view" not in block["env_kwargs"]
+        assert block["callback"] == METRICS_CALLBACK and block["n_timesteps"] == 266_000
+    with pytest.raises(ValueError, match="protocol='thesis_code'"):
+        thesis_hyperparams("recurrent_a2c", "lstm", protocol="thesis_code")
