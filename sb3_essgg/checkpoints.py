@@ -10,6 +10,7 @@ import gymnasium as gym
 import yaml
 
 from sb3_essgg import ENV_ID
+from sb3_essgg.scenes.visibility import visibility_of
 
 
 def experiment_dir(folder: str | Path, algo: str, exp_id: int = 0) -> Path:
@@ -57,8 +58,8 @@ def make_eval_env(config: dict[str, Any], **overrides: Any) -> gym.Env:
     without ``visibility`` predates the thesis default: its env gets the recorded values."""
     from rl_zoo3.utils import get_wrapper_class
 
-    env = gym.make(ENV_ID, **{"visibility": "recorded", **dict(config.get("env_kwargs") or {}),
-                              **overrides})
+    kwargs = dict(config.get("env_kwargs") or {})
+    env = gym.make(ENV_ID, **{**kwargs, "visibility": visibility_of(kwargs), **overrides})
     wrapper = get_wrapper_class(config)
     return wrapper(env) if wrapper is not None else env
 
@@ -106,8 +107,7 @@ def check_compatible(model: Any, env: gym.Env, config: dict[str, Any],
     if mode != now and not allow_visibility_change:
         raise ValueError(f"{where} was trained with visibility_update={mode!r}, env uses "
                          f"{now!r}; pass --allow-visibility-change to evaluate it anyway")
-    # A config without the key predates the thesis default: trained on the recorded values.
-    params = env_kwargs.get("visibility", "recorded")
+    params = visibility_of(env_kwargs)
     if params != env.unwrapped.visibility and not allow_visibility_change:
         raise ValueError(f"{where} was trained with visibility={params!r} (eq. 13–14 "
                          f"parameters), env uses {env.unwrapped.visibility!r}; build the env "

@@ -38,7 +38,7 @@ from sb3_essgg.experiments.misses import MissRecorder, format_summary
 from sb3_essgg.experiments.moves import MoveLog, format_moves, move_table
 from sb3_essgg.io import atomic_open, atomic_write_json, ensure_writable_dir, fresh_dir
 from sb3_essgg.metrics import mean_and_ci, recall_curves
-from sb3_essgg.scenes.visibility import VISIBILITY_NAMES
+from sb3_essgg.scenes.visibility import VISIBILITY_NAMES, visibility_of
 from sb3_essgg.scripts import run_command
 
 
@@ -207,9 +207,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         print(f"loaded {path}")
     trained = config.get("env_kwargs") or {}
     trained_mode = trained.get("visibility_update", "every_step")
-    # A checkpoint's config without the key predates the thesis default (recorded values).
-    visibility = args.visibility or (trained.get("visibility", "recorded") if args.algo
-                                     else "thesis")
+    visibility = args.visibility or (visibility_of(trained) if args.algo else "thesis")
     if args.max_steps is None:
         args.max_steps = int(trained.get("max_steps", 40))
     results: dict[str, Any] = {}

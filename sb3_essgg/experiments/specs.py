@@ -20,6 +20,7 @@ from sb3_essgg.experiments.identity import (
     scene_data_fingerprint,
     settings_hash,
 )
+from sb3_essgg.scenes.visibility import visibility_of
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS
 from sb3_essgg.zoo.registry import agent_hyperparams, agent_spec
 
@@ -57,7 +58,7 @@ def rule_of(record: dict[str, Any]) -> str:
     """The env setting a run or baseline record was measured on: its visibility rule, tagged
     ``-vrec`` where v had the recorded parameters (a record without ``visibility`` predates the
     thesis default, so it was measured on the recorded ones)."""
-    return record["visibility_update"] + visibility_tag(record.get("visibility", "recorded"))
+    return record["visibility_update"] + visibility_tag(visibility_of(record))
 
 
 #: The report's statement of the env's visibility parameters (see :func:`rule_of`).

@@ -55,6 +55,12 @@ VISIBILITY_NAMES = ("thesis", "recorded")
 _KEYS = ("sigma", "c_base", "k_size", "s_ref")
 
 
+def visibility_of(settings: Mapping[str, Any]) -> Any:
+    """The ``visibility`` an env config, run record or saved ``env_kwargs`` was made with; one
+    without the key predates the thesis default, so it had the recorded values."""
+    return settings.get("visibility", "recorded")
+
+
 def recorded_params(scene_name: str) -> VisibilityParams:
     """The parameters the shipped recording of ``scene_name`` used: FloorPlan1–12 (and their
     symmetric variants ``FloorPlanN@tag``) :data:`TRAIN_RECORDING`, any other scene (FloorPlan13–15,
