@@ -29,6 +29,7 @@ from typing import Any
 
 import gymnasium as gym
 import pandas as pd
+import torch
 
 from sb3_essgg import ENV_ID  # importing sb3_essgg registers ESSGG-v0
 from sb3_essgg.agents import AGENTS, expected_length, make_agent, stop_prob_for_mean_length
@@ -153,6 +154,8 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--step-penalty", type=float)
     parser.add_argument("--visibility-update", nargs="+", choices=VISIBILITY_MODES)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--num-threads", type=int, default=1,
+                        help="torch threads (default 1, as the runner; -1: torch's default)")
     parser.add_argument("--deterministic", action="store_true")
     parser.add_argument("--out", type=Path, help="folder for metrics.json/csv and PNGs; one "
                         "that already holds files is kept and <out>-2, -3, … is used instead")
@@ -198,6 +201,8 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     """Results as ``{mode: {label: {"agent", "summary", "recall_curve"}}}``."""
     args = _parse(argv)
+    if args.num_threads > 0:
+        torch.set_num_threads(args.num_threads)
     scenes = args.scenes[0] if len(args.scenes) == 1 else args.scenes
     config: dict[str, Any] = {"env_kwargs": {"observe_rgb": False}}
     if args.algo:

@@ -30,7 +30,7 @@ def test_presets_load_and_plan_every_agent_seed_and_rule():
                  "graph_explorer", "graph_explorer_400k", "graph_ablation"):
         preset = ablation.load_preset(name)
         runs, baselines = ablation.plan(preset)
-        rules = preset["visibility_update"]
+        rules = preset.get("visibility_update", ["every_step"])
         assert len(runs) == len(preset["agents"]) * len(preset["seeds"]) * len(rules)
         assert len(baselines) == len(preset["seeds"]) * len(rules)
         assert len({r.run_id for r in runs}) == len(runs)

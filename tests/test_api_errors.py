@@ -68,9 +68,9 @@ def test_a_recall_weight_that_is_not_a_finite_number_is_named(value):
         RecallReward(env, beta=value)
     configs = [lambda: explorer_hyperparams(rho=value),
                lambda: graph_explorer_hyperparams(rho=value)]
-    if value is not None:  # None there keeps the thesis reward
-        configs += [lambda: graph_a2c_hyperparams(rho=value),
-                    lambda: sb3_hyperparams("a2c", recall_rho=value)]
+    if value is not None:  # None there: no recall reward to weigh
+        configs += [lambda: graph_a2c_hyperparams(reward="recall", rho=value),
+                    lambda: sb3_hyperparams("a2c", reward="recall", rho=value)]
     for config in configs:
         with pytest.raises(ValueError, match=message):
             config()

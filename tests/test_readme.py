@@ -126,6 +126,13 @@ def test_readme_command_parses(command: str, monkeypatch: pytest.MonkeyPatch,
 def test_readme_registry_table_is_the_registry() -> None:
     from sb3_essgg.zoo.registry import AGENTS
 
-    rows = re.findall(r"^\| `([a-z0-9_]+)` \| ([a-z0-9_]+) \| (.+) \|$", README.read_text(), re.M)
-    assert [(name, algo, what) for name, algo, what in rows] == [
+    rows = re.findall(r"^\| `([a-z0-9_]+)` \| ([a-z0-9_]+) \| ([^|]+) \| ([^|]+) \| ([^|]+) \|$",
+                      README.read_text(), re.M)
+    assert len(AGENTS) <= 15
+    assert [(name, algo, what) for name, algo, what, _, _ in rows] == [
         (n, s.algo, s.summary) for n, s in AGENTS.items()]
+    for (name, _, _, _, report), spec in zip(rows, AGENTS.values(), strict=True):
+        assert report == (f"[{Path(spec.report).name}]({spec.report}/README.md)"
+                          if spec.report else "—"), name
+        if spec.report:
+            assert (ROOT / spec.report / "README.md").is_file(), name

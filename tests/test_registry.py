@@ -51,20 +51,28 @@ def test_no_shipped_config_builds_the_vision_cache_unasked():
     assert cached["env_wrapper"].endswith("CachedVisionWrapper")
 
 
-def test_every_shipped_preset_names_registry_entries_only():
+def test_every_shipped_preset_names_registry_agents_or_study_arms():
     assert "quickstart" in PRESETS and len(PRESETS) >= 9
     for name in PRESETS:
-        for agent in ablation.load_preset(name)["agents"]:
-            assert agent in AGENTS, f"preset {name!r}: agent {agent!r} is not a registry entry"
+        preset = ablation.load_preset(name)
+        for agent in preset["agents"]:
+            assert agent in AGENTS or agent in (preset.get("arms") or {}) or \
+                agent_spec(agent).name == agent, f"preset {name!r}: agent {agent!r}"
 
 
-@pytest.mark.parametrize("preset", [p for p in PRESETS
-                                    if all(a.startswith("explorer")
-                                           for a in ablation.load_preset(p)["agents"])])
-def test_each_explorer_benchmark_trains_its_registry_entry_as_shipped(preset):
-    """What the runner trains for an explorer preset is ``hyperparams/<agent>.py`` exactly
-    (timesteps, visibility rule, step cap included), and its evaluation uses the entry's
-    action mode: so ``train.py --conf-file hyperparams/<agent>.py`` reproduces the benchmark."""
+def _benchmark(preset: str) -> bool:
+    p = ablation.load_preset(preset)
+    changed = {"timesteps", "set", "arms", "overrides", "visibility"} & set(p)
+    return all(a in AGENTS for a in p["agents"]) and not changed and \
+        "max_steps" not in p["eval"]
+
+
+@pytest.mark.parametrize("preset", [p for p in PRESETS if _benchmark(p)])
+def test_each_benchmark_trains_its_registry_entry_as_shipped(preset):
+    """What the runner trains for a benchmark preset (registry agents, nothing changed) is
+    ``hyperparams/<agent>.py`` exactly (timesteps, visibility rule, step cap included), and its
+    evaluation uses the entry's action mode: so ``train.py --conf-file hyperparams/<agent>.py``
+    reproduces the benchmark."""
     p = ablation.load_preset(preset)
     runs, _ = ablation.plan(p)
     for run in runs:
@@ -97,7 +105,7 @@ def test_renamed_names_say_what_they_are_now():
         agent_spec("explorer_rho003")
     with pytest.raises(ValueError, match="'explorer' was renamed.*explorer_rho005"):
         agent_hyperparams("explorer")
-    with pytest.raises(ValueError, match="unknown agent 'ppo_gru': expected one of"):
+    with pytest.raises(ValueError, match="unknown agent 'ppo_gru': expected a registry agent"):
         agent_spec("ppo_gru")
 
 
@@ -204,12 +212,12 @@ def test_a_wrapper_override_merges_into_a_chain_of_wrappers():
     reward = "sb3_essgg.envs.explorer_reward.RecallReward"
     chain = agent_hyperparams("graph_explorer_scalars")["env_wrapper"]
     block = agent_hyperparams("graph_explorer_scalars",
-                              overrides={"env_wrapper": {reward: {"rho": 0.006}}})
+                              overrides={"env_wrapper": {reward: {"rho": 0.004}}})
     assert block["env_wrapper"][0] == chain[0]  # the observation wrapper stays
-    assert block["env_wrapper"][1] == {reward: {"rho": 0.006, "beta": 0.1}}
-    preset = ablation.load_preset("graph_explorer_scalars_rho006")
-    assert agent_hyperparams("graph_explorer_scalars",
-                             overrides=preset["overrides"]) == block
+    assert block["env_wrapper"][1] == {reward: {"rho": 0.004, "beta": 0.1}}
+    # the same block as the knob: a preset's set: {rho: 0.004}
+    runs, _ = ablation.plan(ablation.load_preset("graph_explorer_scalars_rho004"))
+    assert {repr(r.agent_spec().block()) for r in runs} == {repr(block)}
     with pytest.raises(ValueError, match="the agent's wrappers are"):
         agent_hyperparams("graph_explorer_scalars",
                           overrides={"env_wrapper": {"some.Wrapper": {"x": 1}}})
@@ -230,3 +238,13 @@ def test_the_a2c_node_frame_rung_changes_only_the_node_frame():
     built = ESSGGExtractor(space, **kwargs)
     world = ESSGGExtractor(space, **coefs["policy_kwargs"]["features_extractor_kwargs"])
     assert (built.node_frame, world.node_frame) == ("egocentric", "world")
+
+
+def test_batch_one_tools_take_one_torch_thread_unless_told():
+    assert cli.with_default_threads(["--algo", "ppo"]) == ["--algo", "ppo", "--num-threads", "1"]
+    assert cli.with_default_threads(["--num-threads", "-1"]) == ["--num-threads", "-1"]
+    assert cli.with_default_threads(["--num-threads=2"]) == ["--num-threads=2"]
+    from sb3_essgg import evaluate
+
+    assert evaluate._parse([]).num_threads == 1
+    assert evaluate._parse(["--num-threads", "-1"]).num_threads == -1

@@ -208,7 +208,7 @@ def test_duplicate_seeds_and_agents_are_refused_before_anything_runs(tmp_path):
     ("eval: {episode: 3}", r"unknown keys \['eval.episode'\]; allowed: \['curve_episodes', "
                            r"'deterministic', 'episodes'"),
     ("eval: {deterministic: 1}", "eval.deterministic: 1 is an integer; expected true or false"),
-    ("agents: [ppo_gru]", r"agents\[0\]: unknown agent 'ppo_gru': expected one of"),
+    ("agents: [ppo_gru]", r"agents: unknown agent 'ppo_gru': expected a registry agent"),
     ("visibility_update: [sometimes]", r"visibility_update\[0\]: 'sometimes'; expected one of"),
 ])
 def test_preset_schema_errors_name_the_key_and_what_was_expected(tmp_path, body, message):

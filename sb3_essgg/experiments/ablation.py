@@ -52,17 +52,22 @@ from sb3_essgg.experiments.baselines import BaselineSpec
 from sb3_essgg.experiments.invocations import append_invocation
 from sb3_essgg.experiments.schema import PresetError, validate_preset
 from sb3_essgg.experiments.specs import WORKER_THREADS, EvalConfig, RunSpec
+from sb3_essgg.experiments.study import preset_agents, with_agent_defaults
 from sb3_essgg.scripts import run_command
 
 #: Preset names of earlier versions, with what they are called now (a preset is named after the
 #: registry entry it benchmarks).
-RENAMED_PRESETS = {"explorer": "explorer_thesis", "explorer_strict_rho003": "explorer_strict"}
+RENAMED_PRESETS = {"explorer": "explorer_thesis", "explorer_strict_rho003": "explorer_strict",
+                   "graph_ablation_a2c_ego": "graph_ablation (its rung graph_a2c_gssg_ego)"}
 #: Presets whose runs the current env and thesis blocks no longer make, and where their
 #: reports are kept.
 RETIRED_PRESETS = {
     name: ("it ran SB3-style updates on the recorded visibility values; its report is "
            f"results/ablation-thesis/archive/{name}/; the thesis protocol is preset 'thesis'")
-    for name in ("thesis_10envs", "thesis_1env")}
+    for name in ("thesis_10envs", "thesis_1env")} | {
+    "a2c_lstm_120k_10envs": ("it ran SB3-style updates on the recorded visibility values; its "
+                             "report is results/a2c-lstm-120k/; the thesis protocol is preset "
+                             "'thesis'")}
 
 
 def load_preset(name_or_path: str) -> dict[str, Any]:
@@ -97,20 +102,23 @@ def load_preset(name_or_path: str) -> dict[str, Any]:
 def plan(preset: dict[str, Any], warm_start: str | None = None
          ) -> tuple[list[RunSpec], list[BaselineSpec]]:
     """The training runs and shared baselines of a preset, in a fixed order."""
-    ev = preset.get("eval") or {}
+    agents = preset_agents(preset, "preset")
+    full = with_agent_defaults(preset, agents, "preset")
+    ev = full["eval"]
     eval_cfg = EvalConfig(**{**ev, "splits": tuple(ev.get("splits", ("train", "test")))})
     visibility = preset.get("visibility", "thesis")
+    steps = full["timesteps"]
     runs = [RunSpec(agent=a, seed=int(s), visibility_update=v,
-                    timesteps=int(preset["timesteps"]), vision=preset.get("vision", "cached"),
-                    overrides=dict(preset.get("overrides") or {}), warm_start=warm_start,
-                    save_freq=int(preset.get("save_freq", 10_000)), eval=eval_cfg,
-                    visibility=visibility, episodes=preset.get("episodes"))
-            for v in preset.get("visibility_update", ["every_step"])
-            for a in preset["agents"] for s in preset["seeds"]]
+                    timesteps=int(steps[a] if isinstance(steps, dict) else steps),
+                    vision=full["vision"], overrides=dict(preset.get("overrides") or {}),
+                    warm_start=warm_start, save_freq=int(preset.get("save_freq", 10_000)),
+                    eval=eval_cfg, visibility=visibility, episodes=preset.get("episodes"),
+                    arm=agents[a])
+            for v in full["visibility_update"] for a in preset["agents"]
+            for s in preset["seeds"]]
     baselines = [BaselineSpec(seed=int(s), visibility_update=v, eval=eval_cfg,
                               visibility=visibility)
-                 for v in preset.get("visibility_update", ["every_step"])
-                 for s in preset["seeds"]]
+                 for v in full["visibility_update"] for s in preset["seeds"]]
     return runs, baselines
 
 

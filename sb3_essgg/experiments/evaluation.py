@@ -19,7 +19,6 @@ from sb3_essgg.experiments.segments import checkpoints, latest_checkpoint
 from sb3_essgg.experiments.specs import EvalConfig, RunSpec, curve_hash, table_hash
 from sb3_essgg.metrics import mean_and_ci
 from sb3_essgg.scenes import SYMMETRIC_SPLITS
-from sb3_essgg.zoo.registry import agent_spec
 
 
 def _baseline_env(split: str, ev: EvalConfig, visibility_update: str,
@@ -49,7 +48,7 @@ def _load_model(spec: RunSpec, ckpt: Path) -> tuple[Any, dict[str, Any]]:
     from sb3_essgg.zoo import ZOO_ALGOS, register_zoo
 
     register_zoo(samplers=False)
-    cls = {**ALGOS, **ZOO_ALGOS}[agent_spec(spec.agent).algo]
+    cls = {**ALGOS, **ZOO_ALGOS}[spec.agent_spec().algo]
     return load_checkpoint(cls, ckpt), training_config(ckpt.parent)
 
 

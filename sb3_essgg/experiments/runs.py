@@ -48,7 +48,7 @@ from sb3_essgg.experiments.specs import (
     curve_hash,
 )
 from sb3_essgg.io import atomic_write_json, atomic_write_text, read_json
-from sb3_essgg.zoo.registry import agent_spec
+from sb3_essgg.zoo.registry import AGENTS
 
 
 # -- training -----------------------------------------------------------------------------------
@@ -80,9 +80,14 @@ def _conf_text(spec: RunSpec, episodes_left: int | None = None) -> str:
     """The zoo config file of the run's next segment; with ``episodes_left``, its callbacks
     end with an :class:`~sb3_essgg.callbacks.EpisodeBudget` of that many episodes (a budget
     of this segment only, so not part of the run's settings)."""
-    block = (f"agent_hyperparams(\n    {spec.agent!r}, vision={spec.vision!r},\n"
-             f"    overrides={spec.block_overrides()!r})")
-    imports = "from sb3_essgg.zoo.registry import agent_hyperparams\n"
+    agent = spec.agent_spec()
+    if agent == AGENTS.get(spec.agent):  # a registry agent: looked up by name
+        block = f"agent_hyperparams(\n    {spec.agent!r}, vision={spec.vision!r},\n"
+        imports = "from sb3_essgg.zoo.registry import agent_hyperparams\n"
+    else:  # a study's arm: written out, so the file stands alone
+        block = f"spec_hyperparams(\n    {agent!r},\n    vision={spec.vision!r},\n"
+        imports = "from sb3_essgg.zoo.agent import AgentSpec, spec_hyperparams\n"
+    block += f"    overrides={spec.block_overrides()!r})"
     if episodes_left is not None:
         imports = "from sb3_essgg.callbacks import with_episode_budget\n" + imports
         block = f"with_episode_budget({block}, {int(episodes_left)})"
@@ -122,7 +127,7 @@ def train(spec: RunSpec, run_dir: Path, progress_bar: bool = False) -> int:
     conf = run_dir / "conf.py"
     atomic_write_text(conf, _conf_text(spec, episodes_left))
     progress = read_progress(run_dir)
-    algo = agent_spec(spec.agent).algo
+    algo = spec.agent_spec().algo
     logs = run_dir / "logs"
     existing = {p.name for p in (logs / algo).glob(f"{ENV_ID}_*")}
     argv = ["--algo", algo, "--env", ENV_ID, "--conf-file", str(conf),

@@ -13,10 +13,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
+from sb3_essgg.experiments.study import StudyError, preset_agents, with_agent_defaults
 from sb3_essgg.features.extractor import VISION_MODES
 from sb3_essgg.scenes import SPLITS, SYMMETRIC_SPLITS
 from sb3_essgg.scenes.visibility import VISIBILITY_NAMES
-from sb3_essgg.zoo.registry import agent_spec
 
 Check = Callable[[Any, str], Any]
 
@@ -93,14 +93,6 @@ def mapping(value: Any, key: str) -> dict[str, Any]:
     return value
 
 
-def agent_name(value: Any, key: str) -> str:
-    try:
-        agent_spec(value)
-    except ValueError as err:
-        raise PresetError(f"{key}: {err}") from err
-    return value
-
-
 def distinct_list(item: Check, what: str) -> Check:
     """A non-empty list of distinct ``item`` values (a YAML scalar is refused, not iterated)."""
     def check(value: Any, key: str) -> list[Any]:
@@ -139,14 +131,17 @@ EVAL_FIELDS: dict[str, Field] = {
 
 PRESET_FIELDS: dict[str, Field] = {
     "description": Field(text),
-    "agents": Field(distinct_list(agent_name, "agent names"), required=True),
+    "agents": Field(distinct_list(text, "agent names"), required=True,
+                    help="registry agents, arms of a shipped study or of this preset"),
+    "arms": Field(mapping, help="this study's own agents: {name: {base: AGENT, set: {...}}}"),
+    "set": Field(mapping, help="knobs changed in every agent, each keeping its name"),
     "seeds": Field(distinct_list(integer(0), "integer seeds"), required=True),
-    "timesteps": Field(integer(1), required=True, help="training env steps per run"),
+    "timesteps": Field(integer(1), help="training env steps per run (default: the agent's)"),
     "episodes": Field(integer(1), help="training episodes per run (timesteps then caps it)"),
     "visibility_update": Field(distinct_list(choice(VISIBILITY_MODES), "visibility rules")),
     "visibility": Field(choice(VISIBILITY_NAMES),
                         help="eq. 13-14 parameters of v: thesis (default) or recorded"),
-    "vision": Field(choice(VISION_MODES), help="the extractor's image stream"),
+    "vision": Field(choice(VISION_MODES), help="the extractor's image stream (default none)"),
     "save_freq": Field(integer(1), help="checkpoint every this many steps"),
     "overrides": Field(mapping, help="nested dict merged into each agent's zoo block"),
     "eval": Field(table(EVAL_FIELDS)),
@@ -173,6 +168,11 @@ def validate_preset(preset: Any, where: str) -> dict[str, Any]:
         raise PresetError(f"{where}: {_got(preset)}; expected a mapping of "
                           f"{sorted(PRESET_FIELDS)}")
     try:
-        return validate_fields(preset, PRESET_FIELDS)
+        checked = validate_fields(preset, PRESET_FIELDS)
     except PresetError as err:
         raise PresetError(f"{where}: {err}") from err
+    try:  # the agents resolve and agree on what the preset leaves to them
+        with_agent_defaults(checked, preset_agents(checked, where), where)
+    except StudyError as err:
+        raise PresetError(str(err)) from err
+    return checked

@@ -21,8 +21,9 @@ from sb3_essgg.experiments.identity import (
     settings_hash,
 )
 from sb3_essgg.scenes.visibility import visibility_of
+from sb3_essgg.zoo.agent import AgentSpec, spec_hyperparams
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS
-from sb3_essgg.zoo.registry import agent_hyperparams, agent_spec
+from sb3_essgg.zoo.registry import agent_spec
 
 #: Torch threads of every run the runner executes (local workers, Ray tasks, the zoo's training):
 #: one per core, so runs side by side do not oversubscribe the CPU.
@@ -86,6 +87,13 @@ class RunSpec:
     # A budget in training episodes (the thesis: 1000 macro-episodes = 10,000); ``timesteps``
     # then only caps the run. None: ``timesteps`` is the budget.
     episodes: int | None = None
+    # The agent as its preset resolved it (a study's own arm, knobs the preset set); None:
+    # the registry agent or shipped arm of that name.
+    arm: AgentSpec | None = field(default=None, hash=False, compare=False)
+
+    def agent_spec(self) -> AgentSpec:
+        """What the run trains: :attr:`arm`, else the agent of that name."""
+        return self.arm if self.arm is not None else agent_spec(self.agent)
 
     @property
     def run_id(self) -> str:
@@ -94,7 +102,8 @@ class RunSpec:
                 f"-s{self.seed}")
 
     def block_overrides(self) -> dict[str, Any]:
-        """The overrides given to :func:`~sb3_essgg.zoo.registry.agent_hyperparams`."""
+        """The overrides merged into the agent's block
+        (:func:`~sb3_essgg.zoo.agent.spec_hyperparams`)."""
         over: dict[str, Any] = json.loads(json.dumps(self.overrides))  # deep copy
         env = over.setdefault("env_kwargs", {})
         env["visibility_update"] = self.visibility_update
@@ -109,8 +118,9 @@ class RunSpec:
     def train_settings(self) -> dict[str, Any]:
         """What the trained model depends on (hashed into the run's identity)."""
         settings = {
-            "agent": self.agent, "algo": agent_spec(self.agent).algo,
-            "hyperparams": agent_hyperparams(self.agent, self.vision, self.block_overrides()),
+            "agent": self.agent, "algo": self.agent_spec().algo,
+            "hyperparams": spec_hyperparams(self.agent_spec(), self.vision,
+                                            self.block_overrides()),
             "timesteps": self.timesteps, "seed": self.seed,
             "warm_start_sha256": file_sha256(self.warm_start) if self.warm_start else None,
             "scene_data": scene_data_fingerprint()}

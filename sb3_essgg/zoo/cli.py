@@ -82,6 +82,19 @@ def _agent_parser() -> argparse.ArgumentParser:
     return p
 
 
+#: Torch threads of ``train.py`` / ``enjoy.py`` without ``--num-threads``: the runner's one
+#: (acting at one env is hundreds of small ops; more threads only contend on a busy machine).
+DEFAULT_THREADS = 1
+
+
+def with_default_threads(argv: list[str]) -> list[str]:
+    """``argv`` with ``--num-threads 1`` unless it gives ``--num-threads`` (``-1``: torch's
+    own default)."""
+    if any(a == "--num-threads" or a.startswith("--num-threads=") for a in argv):
+        return argv
+    return [*argv, "--num-threads", str(DEFAULT_THREADS)]
+
+
 def with_agent_config(argv: list[str], folder: str | Path) -> list[str]:
     """Replace ``--agent NAME`` (or, with neither it nor ``--conf-file``, the registry's
     default entry for ``--algo``) by ``--algo ALGO --conf-file FOLDER/NAME.py``, a config
@@ -148,7 +161,7 @@ def train_main(argv: list[str] | None = None) -> None:
         _print_help(zoo_train.train)
     with tempfile.TemporaryDirectory(prefix="essgg-agent-") as folder:
         try:
-            argv = with_eval_env_kwargs(with_agent_config(argv, folder))
+            argv = with_default_threads(with_eval_env_kwargs(with_agent_config(argv, folder)))
         except (ValueError, FileNotFoundError) as err:
             raise SystemExit(f"train.py: {err}") from None
         # The tuning flags (--seeds-per-trial, …) are ours: removed before the zoo parses argv.
@@ -186,8 +199,7 @@ def enjoy_main(argv: list[str] | None = None) -> None:
     from sb3_essgg.zoo.registration import register_zoo
 
     register_zoo(samplers=False)
-    if argv is not None:
-        sys.argv = [sys.argv[0], *argv]
+    sys.argv = [sys.argv[0], *with_default_threads(sys.argv[1:] if argv is None else argv)]
     zoo_make = zoo_enjoy.create_test_env
     zoo_enjoy.create_test_env = lambda *a, **kw: EpisodeMetricsPrinter(zoo_make(*a, **kw))
     try:

@@ -18,6 +18,8 @@ from sb3_essgg.zoo.blocks import METRICS_CALLBACK, MONITOR_KWARGS, env_kwargs
 OBS_WRAPPER = "sb3_essgg.envs.explorer_obs.ExplorerObservation"
 REWARD_WRAPPER = "sb3_essgg.envs.explorer_reward.RecallReward"
 REWARDS = ("recall", "thesis")
+#: The env's step penalty (Table 2's A2C-LSTM ρ) where the recall reward replaces its reward.
+THESIS_STEP_PENALTY = 0.014
 #: PPO's values shared by the map and the graph explorers.
 EXPLORER_PPO = {"n_epochs": 4, "learning_rate": 3e-4, "gamma": 0.99, "gae_lambda": 0.95,
                 "clip_range": 0.2, "ent_coef": 0.01, "vf_coef": 0.5, "max_grad_norm": 0.5}
@@ -33,18 +35,25 @@ def recall_reward(rho: float, beta: float = 0.1) -> dict[str, Any]:
     return {REWARD_WRAPPER: {"rho": rho, "beta": beta}}
 
 
-def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "recall",
+def check_reward(reward: str) -> None:
+    """ValueError unless ``reward`` is one of :data:`REWARDS`."""
+    if reward not in REWARDS:
+        raise ValueError(f"reward={reward!r}: expected one of {REWARDS}")
+
+
+def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "recall",
                          augment: bool = False, radius: int = 16, view_depth: int = 6,
                          n_timesteps: int = 600_000, max_steps: int = 40,
-                         visibility_update: str = "every_step",
-                         step_penalty: float = 0.014, n_envs: int = 8,
+                         visibility_update: str = "every_step", n_envs: int = 8,
                          n_steps: int = 256, dagger: dict[str, Any] | None = None
                          ) -> dict[str, Any]:
     """``{"ESSGG-v0": {...}}`` for the zoo.
 
     Args:
-        rho / beta: :class:`RecallReward` per-step cost and mean-visibility weight
-            (``reward="recall"``); ``step_penalty`` is the thesis ρ (``reward="thesis"``).
+        reward / rho: ``"recall"``: :class:`RecallReward` with per-step cost ρ (and
+            mean-visibility weight ``beta``), the env's step penalty unused (kept at
+            :data:`THESIS_STEP_PENALTY`); ``"thesis"``: the env's reward (eq. 17–19) with step
+            penalty ρ.
         augment: train on the 10 training kitchens under the 8 grid symmetries (80 scenes,
             :func:`sb3_essgg.scenes.catalog.augmented_scene_paths`); evaluation still uses the
             original kitchens (``--scenes`` replaces ``scenes``).
@@ -56,8 +65,7 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
             (:class:`~sb3_essgg.imitation.dagger.DAggerPPO` arguments, e.g. ``dagger_states``);
             None for plain PPO.
     """
-    if reward not in REWARDS:
-        raise ValueError(f"reward={reward!r}: expected one of {REWARDS}")
+    check_reward(reward)
     scenes: Any = "train"
     if augment:
         from sb3_essgg.scenes.catalog import augmented_scene_paths
@@ -75,7 +83,8 @@ def explorer_hyperparams(rho: float = 0.005, beta: float = 0.1, reward: str = "r
         **EXPLORER_PPO,
         "policy_kwargs": {"features_extractor_class": MapEncoder,
                           "net_arch": {"pi": [128], "vf": [128]}},
-        "env_kwargs": env_kwargs(step_penalty=step_penalty, max_steps=max_steps,
+        "env_kwargs": env_kwargs(step_penalty=rho if reward == "thesis" else THESIS_STEP_PENALTY,
+                                 max_steps=max_steps,
                                  visibility_update=visibility_update, scenes=scenes),
         "env_wrapper": wrappers,
         "callback": METRICS_CALLBACK,

@@ -30,7 +30,7 @@ from sb3_essgg.features import ESSGGExtractor
 from sb3_essgg.features.extractor import GRAPHS, PLACES
 from sb3_essgg.features.graph_map import GraphMapExtractor
 from sb3_essgg.zoo.blocks import MONITOR_KWARGS, SB3_CALLBACKS, env_kwargs
-from sb3_essgg.zoo.explorer import EXPLORER_PPO, OBS_WRAPPER, recall_reward
+from sb3_essgg.zoo.explorer import EXPLORER_PPO, OBS_WRAPPER, check_reward, recall_reward
 from sb3_essgg.zoo.thesis import thesis_hyperparams
 
 #: The graph explorers' sizes: HGT width and layers, the memory core's width.
@@ -128,20 +128,22 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
     }
 
 
-def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None,
+def graph_a2c_hyperparams(sequence_model: str = "lstm", reward: str = "thesis",
+                          rho: float | None = None,
                           n_timesteps: int = 200_000, n_envs: int = 8,
                           graphs: tuple[str, ...] = GRAPHS, ent_coef: float | None = None,
                           normalize_advantage: bool = False,
                           node_frame: str | None = None) -> dict[str, Any]:
-    """The thesis A2C agent (:func:`~sb3_essgg.zoo.thesis.thesis_hyperparams`: RecurrentA2C,
+    """The thesis A2C agent with SB3-style n-step updates
+    (:func:`~sb3_essgg.zoo.thesis.thesis_hyperparams` with ``protocol="sb3"``: RecurrentA2C,
     sequence policy, Table 2 / Table 8 values, graph-only) at the graph explorers' sizes
     (:data:`SMALL`: HGT 64 × 1 layer, one core layer of 128, trunk and heads 128) and ``n_envs``
     envs (``--algo recurrent_a2c``).
 
     Args:
         sequence_model: ``"lstm"`` or ``"transformer"`` (4 heads, feed-forward 128).
-        rho: None keeps the thesis reward (eq. 17–19, Table 2 ρ); a number trains on the
-            recall reward with that ρ instead.
+        reward / rho: ``"thesis"``: the env's reward (eq. 17–19) with step penalty ρ (None:
+            Table 2's); ``"recall"``: the recall reward with per-step cost ρ instead.
         n_timesteps / n_envs: training length and envs (the thesis: 266k, 1).
         graphs: the scene graphs the HGT encoders read, as in
             :func:`graph_explorer_hyperparams` (the thesis: both).
@@ -150,7 +152,12 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
         node_frame: None keeps the extractor's default (the thesis's world frame);
             ``"egocentric"`` as in :func:`graph_explorer_hyperparams`.
     """
-    block = copy.deepcopy(thesis_hyperparams("recurrent_a2c", sequence_model, vision="none"))
+    check_reward(reward)
+    if reward == "recall" and rho is None:
+        raise ValueError("reward='recall' needs its per-step cost rho")
+    block = copy.deepcopy(thesis_hyperparams(
+        "recurrent_a2c", sequence_model, vision="none", protocol="sb3",
+        rho=rho if reward == "thesis" else None))
     width = SMALL["width"]
     block["policy_kwargs"].update(hidden_dim=width, n_layers=1, ff_dim=width,
                                   trunk_arch=[width], net_arch={"pi": [width], "vf": [width]})
@@ -165,6 +172,6 @@ def graph_a2c_hyperparams(sequence_model: str = "lstm", rho: float | None = None
         block["ent_coef"] = ent_coef
     if normalize_advantage:
         block["normalize_advantage"] = True
-    if rho is not None:
+    if reward == "recall":
         block["env_wrapper"] = recall_reward(rho)
     return block

@@ -18,7 +18,7 @@ from sb3_essgg.zoo.blocks import (
     env_kwargs,
     policy_kwargs,
 )
-from sb3_essgg.zoo.explorer import recall_reward
+from sb3_essgg.zoo.explorer import THESIS_STEP_PENALTY, check_reward, recall_reward
 
 #: Per algorithm: the zoo policy and the values that differ between the three.
 _ALGO_VALUES: dict[str, dict[str, Any]] = {
@@ -31,8 +31,8 @@ _ALGO_VALUES: dict[str, dict[str, Any]] = {
 
 
 def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, width: int = 512,
-                    n_timesteps: int = 100_000, recall_rho: float | None = None
-                    ) -> dict[str, Any]:
+                    n_timesteps: int = 100_000, reward: str = "thesis",
+                    rho: float = THESIS_STEP_PENALTY) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` of SB3 ``algo`` (``"a2c"``, ``"ppo"``, ``"ppo_lstm"``).
 
     Args:
@@ -42,10 +42,12 @@ def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, wi
             ResNet18 trained end to end; slow on a CPU).
         graph_hidden / width: HGT width and the ``[width, width]`` actor and critic.
         n_timesteps: the zoo's default training length (``-n`` replaces it).
-        recall_rho: train on the explorers' recall reward (ΔNode Recall + 0.1·Δ mean V − ρ,
-            :class:`~sb3_essgg.envs.explorer_reward.RecallReward`) with this ρ instead of the
-            env's thesis reward; None keeps the thesis reward.
+        reward / rho: ``"thesis"``: the env's reward (eq. 17–19) with step penalty ρ (Table 2:
+            0.014); ``"recall"``: the explorers' recall reward (ΔNode Recall + 0.1·Δ mean V − ρ,
+            :class:`~sb3_essgg.envs.explorer_reward.RecallReward`) with this ρ, the env's step
+            penalty then unused (kept at 0.014).
     """
+    check_reward(reward)
     if algo not in _ALGO_VALUES:
         raise ValueError(f"algo={algo!r}: expected one of {sorted(_ALGO_VALUES)}")
     extra = {"lstm_hidden_size": width, "n_lstm_layers": 2} if algo == "ppo_lstm" else {}
@@ -57,13 +59,14 @@ def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, wi
         "ent_coef": 0.03,
         **TABLE_8,
         "policy_kwargs": policy_kwargs(vision, graph_hidden=graph_hidden, width=width, **extra),
-        "env_kwargs": env_kwargs(step_penalty=0.014, observe_rgb=vision == "finetune"),
+        "env_kwargs": env_kwargs(step_penalty=rho if reward == "thesis" else THESIS_STEP_PENALTY,
+                                 observe_rgb=vision == "finetune"),
         "callback": SB3_CALLBACKS,  # the acting memo opens per rollout
         "monitor_kwargs": MONITOR_KWARGS,
     }
     wrappers: list[Any] = [CACHED_VISION] if vision == "cached" else []
-    if recall_rho is not None:
-        wrappers.append(recall_reward(recall_rho))
+    if reward == "recall":
+        wrappers.append(recall_reward(rho))
     if wrappers:  # the zoo takes one wrapper as itself or several as a list
         block["env_wrapper"] = wrappers[0] if len(wrappers) == 1 else wrappers
     return block

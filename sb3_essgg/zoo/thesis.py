@@ -56,7 +56,7 @@ PROTOCOLS = ("thesis", "sb3")
 
 
 def thesis_hyperparams(algo: str, sequence_model: str, vision: str = "cached",
-                       protocol: str = "thesis") -> dict[str, Any]:
+                       protocol: str = "thesis", rho: float | None = None) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` of one thesis agent.
 
     Args:
@@ -68,6 +68,7 @@ def thesis_hyperparams(algo: str, sequence_model: str, vision: str = "cached",
             224×224 renders; slow on a CPU).
         protocol: ``"thesis"`` (the thesis code's update rules, action head and kitchen
             order) or ``"sb3"`` (SB3-style updates; see the module docstring).
+        rho: the thesis reward's step penalty; None: Table 2's value of the agent.
     """
     if protocol not in PROTOCOLS:
         raise ValueError(f"protocol={protocol!r}: expected one of {PROTOCOLS}")
@@ -90,7 +91,8 @@ def thesis_hyperparams(algo: str, sequence_model: str, vision: str = "cached",
             "features_extractor_kwargs": {"vision": vision},
             **({"joint_action": True} if thesis else {}),
         },
-        "env_kwargs": env_kwargs(STEP_PENALTY[(algo, sequence_model)], max_steps=40,
+        "env_kwargs": env_kwargs(STEP_PENALTY[(algo, sequence_model)] if rho is None else rho,
+                                 max_steps=40,
                                  scene_sampling="fixed" if thesis else "cycle",
                                  observe_rgb=vision == "finetune",
                                  **({"credit_start_view": True} if thesis else {})),

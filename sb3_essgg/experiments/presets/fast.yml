@@ -7,13 +7,5 @@ description: thesis agents, 2 seeds x 20k steps, graph-only, 100 eval episodes
 agents: [a2c_lstm, a2c_transformer, reinforce_lstm, reinforce_transformer]
 seeds: [0, 1]
 timesteps: 20000
-visibility_update: [every_step]
-vision: none
 save_freq: 5000
-overrides: {}
 eval:
-  episodes: 100
-  max_steps: 40
-  splits: [train, test]
-  deterministic: false
-  train_window: 200

@@ -12,16 +12,8 @@
 description: the thesis protocol, 4 agents x 10 seeds x 10,000 episodes
 agents: [a2c_lstm, a2c_transformer, reinforce_lstm, reinforce_transformer]
 seeds: [0, 1, 2, 3, 4, 5, 6, 7, 8, 9]
-timesteps: 400000
 episodes: 10000
-visibility_update: [every_step]
-visibility: thesis
-vision: none
 save_freq: 20000
-overrides: {}
 eval:
   episodes: 300
-  max_steps: 40
-  splits: [train, test]
-  deterministic: false
   train_window: 2000

@@ -6,16 +6,9 @@
 description: A2C-LSTM, thesis protocol with SB3-style n-step updates, 2 seeds
 agents: [a2c_lstm]
 seeds: [0, 1]
-timesteps: 400000
 episodes: 10000
-visibility_update: [every_step]
-visibility: thesis
 overrides: {n_episodes: null}
-vision: none
 save_freq: 20000
 eval:
   episodes: 300
-  max_steps: 40
-  splits: [train, test]
-  deterministic: false
   train_window: 2000

@@ -1,8 +1,0 @@
-"""Registry entry ``explorer_strict_rho005`` (what it is: ``sb3_essgg.zoo.registry.AGENTS``).
-
-``python train.py --algo ppo --env ESSGG-v0 --conf-file hyperparams/explorer_strict_rho005.py``
-"""
-
-from sb3_essgg.zoo.registry import registry_hyperparams
-
-hyperparams = registry_hyperparams("explorer_strict_rho005")
