@@ -129,6 +129,9 @@ def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(description="Evaluate an agent on ESSGG-v0.")
     parser.add_argument("--agent", choices=sorted(AGENTS), default="random")
     parser.add_argument("--algo", help="evaluate a zoo checkpoint of this algorithm instead")
+    parser.add_argument("--pretrained", metavar="NAME",
+                        help="evaluate the package's pretrained agent NAME instead "
+                             "(sb3_essgg.pretrained)")
     parser.add_argument("-f", "--folder", default="logs", help="zoo log folder")
     parser.add_argument("--exp-id", type=int, default=0, help="experiment id (0: latest)")
     parser.add_argument("--load-best", action="store_true")
@@ -205,10 +208,18 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         torch.set_num_threads(args.num_threads)
     scenes = args.scenes[0] if len(args.scenes) == 1 else args.scenes
     config: dict[str, Any] = {"env_kwargs": {"observe_rgb": False}}
-    if args.algo:
+    if args.algo or args.pretrained:
         from sb3_essgg.checkpoints import check_compatible, load_model, make_eval_env
 
-        model, config, path = load_model(args.algo, args.folder, args.exp_id, args.load_best)
+        if args.pretrained:
+            from sb3_essgg import pretrained
+            from sb3_essgg.zoo.registry import agent_spec
+
+            model, config, path = pretrained.load(args.pretrained)
+            args.algo = agent_spec(args.pretrained).algo
+        else:
+            model, config, path = load_model(args.algo, args.folder, args.exp_id,
+                                             args.load_best)
         print(f"loaded {path}")
     trained = config.get("env_kwargs") or {}
     trained_mode = trained.get("visibility_update", "every_step")
