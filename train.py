@@ -7,7 +7,7 @@ config's ``env_kwargs`` for the evaluation env, its algorithms and samplers) is 
 """
 
 from sb3_essgg.scripts import run_command
-from sb3_essgg.zoo.cli import train_main as main
+from sb3_essgg.train import train_main as main
 
 if __name__ == "__main__":
     run_command(main)

@@ -51,8 +51,8 @@ def run_command(entry: Callable[[], Any]) -> None:
 #: ``essgg <command>``: command → (module, function, what it does). Each also has its own
 #: console script ``essgg-<command>`` (below) and, but for the zoo's, a ``python -m`` form.
 COMMANDS: dict[str, tuple[str, str, str]] = {
-    "train": ("sb3_essgg.zoo.cli", "train_main", "rl-zoo3 training (python train.py)"),
-    "tune": ("sb3_essgg.zoo.cli", "train_main", "rl-zoo3 training with -optimize (Optuna)"),
+    "train": ("sb3_essgg.train", "train_main", "rl-zoo3 training (python train.py)"),
+    "tune": ("sb3_essgg.train", "train_main", "rl-zoo3 training with -optimize (Optuna)"),
     "enjoy": ("sb3_essgg.zoo.cli", "enjoy_main", "rl-zoo3 playback (python enjoy.py)"),
     "record-video": ("sb3_essgg.zoo.cli", "record_video_main", "rl-zoo3 video recording"),
     "evaluate": ("sb3_essgg.evaluate", "main", "evaluate an agent or a zoo checkpoint"),
@@ -69,7 +69,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "demo": ("sb3_essgg.demo", "main", "record expert demonstrations"),
     "generate-demos": ("sb3_essgg.expert.generate", "main", "the imitation data set"),
     "pretrain": ("sb3_essgg.imitation.pretrain", "main", "behavioural cloning of the expert"),
-    "compare-warm-start": ("sb3_essgg.imitation.compare", "main",
+    "compare-warm-start": ("sb3_essgg.experiments.warm_start", "main",
                            "A2C with and without the imitation warm start"),
     "expert-report": ("sb3_essgg.expert.report", "main", "the oracle expert per kitchen"),
     "convert": ("sb3_essgg.scenes.pipeline.convert", "main", "raw recordings to scene files"),
@@ -170,7 +170,7 @@ def pretrain() -> None:
 
 
 def compare_warm_start() -> None:
-    """``essgg-compare-warm-start``: ``python -m sb3_essgg.imitation.compare``."""
+    """``essgg-compare-warm-start``: ``python -m sb3_essgg.experiments.warm_start``."""
     _command("compare-warm-start")
 
 

@@ -40,9 +40,9 @@ def fake_train_main(argv: list[str]) -> None:
 @pytest.fixture
 def no_training(monkeypatch):
     """Training and the trained policy replaced; everything the runner records stays real."""
-    import sb3_essgg.zoo.cli
+    import sb3_essgg.train
 
-    monkeypatch.setattr(sb3_essgg.zoo.cli, "train_main", fake_train_main)
+    monkeypatch.setattr(sb3_essgg.train, "train_main", fake_train_main)
     monkeypatch.setattr(evaluation, "_load_model", lambda spec, ckpt: (RandomWalkAgent(
         stop_prob=0.2, seed=spec.seed), {}))
     monkeypatch.setattr(evaluation, "_play_model",

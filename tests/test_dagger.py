@@ -1,4 +1,4 @@
-"""DAgger with the oracle expert before PPO (sb3_essgg.imitation.dagger)."""
+"""DAgger with the oracle expert before PPO (sb3_essgg.dagger_ppo)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 from zoo_run import train_py
 
 from sb3_essgg.checkpoints import make_eval_env
+from sb3_essgg.dagger_ppo import DAggerPPO, dummy_envs
 from sb3_essgg.expert.expert import ExpertAgent
-from sb3_essgg.imitation.dagger import DAggerPPO, dummy_envs
 from sb3_essgg.zoo.registry import agent_hyperparams
 
 BLOCK = agent_hyperparams("explorer_dagger", "none", {})

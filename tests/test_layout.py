@@ -94,3 +94,45 @@ def test_every_constructor_argument_of_the_public_classes_is_documented():
                   if p not in ("self", "args", "kwargs")]
         missing = [p for p in params if f":param {p}:" not in (cls.__doc__ or "")]
         assert not missing, f"{cls.__name__}: no :param line for {missing}"
+
+
+#: The package's layers, in the data flow's order: a module imports only from its own unit or
+#: from units of a lower layer (lazy imports count too). The package's ``__init__`` registers
+#: the env ids and checks the zoo's own command (zoo.defaults, standard library only).
+LAYERS = [
+    {"arguments", "io", "scripts", "metrics"},
+    {"scenes"},
+    {"envs"},
+    {"agents", "features"},
+    {"policies", "callbacks", "expert"},
+    {"common"},
+    {"recurrent_a2c", "reinforce", "imitation", "dagger_ppo"},
+    {"zoo"},
+    {"checkpoints", "tuning"},
+    {"train"},
+    {"experiments"},
+    {"pretrained", "demo"},
+    {"evaluate"},
+]
+
+
+def _unit(module: str) -> str:
+    """``sb3_essgg.<unit>[.…]``: a subpackage or a top-level module."""
+    parts = module.split(".")
+    return parts[1] if len(parts) > 1 else "(root)"
+
+
+def test_packages_import_only_downward_in_the_data_flow():
+    layer = {unit: i for i, units in enumerate(LAYERS) for unit in units}
+    modules = _modules()
+    assert {_unit(m) for m in modules} - {"(root)"} == set(layer), "a unit without a layer"
+    wrong = []
+    for name, path in sorted(modules.items()):
+        src = _unit(name)
+        for target in sorted(_imports(path, name, modules)):
+            dst = _unit(target)
+            if src == "(root)" and target == "sb3_essgg.zoo.defaults":
+                continue
+            if dst not in (src, "(root)") and not layer[dst] < layer.get(src, -1):
+                wrong.append(f"{name} → {target}")
+    assert not wrong, "imports against the data flow: " + "; ".join(wrong)

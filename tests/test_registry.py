@@ -16,6 +16,7 @@ from sb3_essgg import ENV_ID
 from sb3_essgg.envs.essgg_env import ESSGGEnv
 from sb3_essgg.experiments import ablation
 from sb3_essgg.features.extractor import ESSGGExtractor
+from sb3_essgg.train import train_main
 from sb3_essgg.zoo import cli
 from sb3_essgg.zoo.registry import (
     AGENTS,
@@ -132,7 +133,7 @@ def test_agent_flag_becomes_algo_and_a_lookup_config(tmp_path):
         cli.with_agent_config(["--agent", "recurrent_a2c"], tmp_path)
     with pytest.raises(SystemExit, match="'hyperparams/reinforce.py': no such file .*"
                                          "renamed: use reinforce_lstm"):
-        cli.train_main(["--algo", "reinforce", "--conf-file", "hyperparams/reinforce.py"])
+        train_main(["--algo", "reinforce", "--conf-file", "hyperparams/reinforce.py"])
 
 
 def _train(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
@@ -146,7 +147,7 @@ def _train(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
 def test_help_lists_the_agent_and_tuning_flags(capsys, monkeypatch):
     monkeypatch.setattr(sys, "argv", ["train.py"])
     with pytest.raises(SystemExit) as done:
-        cli.train_main(["--help"])
+        train_main(["--help"])
     assert done.value.code == 0
     out = capsys.readouterr().out
     for flag in ("--conf-file", "--agent NAME", "--seeds-per-trial", "--length-window",

@@ -9,9 +9,9 @@ import json
 import optuna
 import pytest
 
+from sb3_essgg.train import train_main
 from sb3_essgg.tuning import manager as manager_mod
 from sb3_essgg.tuning import report
-from sb3_essgg.zoo import cli
 
 pytestmark = [pytest.mark.slow, pytest.mark.usefixtures("one_torch_thread")]
 
@@ -42,7 +42,7 @@ def optimize(tmp_path, algo: str, *extra: str, n: str = "64") -> str:
     conf = tmp_path / f"tiny_{algo}.py"
     conf.write_text(CONF % (CONFIGS[algo], ENV))
     storage = f"sqlite:///{tmp_path}/study.db"
-    cli.train_main(["--algo", algo, "--env", "ESSGG-v0", "--conf-file", str(conf), "-n", n,
+    train_main(["--algo", algo, "--env", "ESSGG-v0", "--conf-file", str(conf), "-n", n,
                     "-f", str(tmp_path / "logs"), "-optimize", "--n-trials", "2",
                     "--n-evaluations", "2", "--eval-episodes", "3", "--sampler", "random",
                     "--pruner", "none", "--seed", "0", "--num-threads", "1",
@@ -131,7 +131,7 @@ def test_trial_id_retrains_with_the_trials_rho(tmp_path, capsys):
     conf = tmp_path / "tiny_a2c.py"
     for number in (0, 1):
         logs = tmp_path / f"retrain{number}"
-        cli.train_main(["--algo", "a2c", "--env", "ESSGG-v0", "--conf-file", str(conf), "-n",
+        train_main(["--algo", "a2c", "--env", "ESSGG-v0", "--conf-file", str(conf), "-n",
                         "8", "-f", str(logs), "--storage", storage, "--study-name", "a2c",
                         "--trial-id", str(number), "--eval-freq", "-1", "--num-threads", "1"])
         trial = study.trials[number]

@@ -114,7 +114,7 @@ def _budget_left(spec: RunSpec, run_dir: Path, done: int) -> int | None:
 def train(spec: RunSpec, run_dir: Path, progress_bar: bool = False) -> int:
     """Train (or continue training) the run to ``spec.timesteps`` (or ``spec.episodes``
     training episodes, if set, within them); returns the steps done."""
-    from sb3_essgg.zoo.cli import train_main
+    from sb3_essgg.train import train_main
 
     if not (run_dir / "settings.json").is_file():  # before any step: resume checks against it
         new = spec.train_settings()

@@ -1,6 +1,6 @@
 """Imitation: pretraining (thesis 6.4.2), behavioural cloning of the expert demonstrations to
-warm-start the feature encoder of the RL agents (``pretrained_encoder=PATH``); and DAgger with
-the oracle expert before PPO (:class:`~sb3_essgg.imitation.dagger.DAggerPPO`)."""
+warm-start the feature encoder of the RL agents (``pretrained_encoder=PATH``). DAgger with the
+oracle expert before PPO is an algorithm of its own: :mod:`sb3_essgg.dagger_ppo`."""
 
 from sb3_essgg.features.encoder_file import load_pretrained_encoder, save_encoder
 from sb3_essgg.imitation.dataset import (

@@ -66,16 +66,22 @@ def load(name: str) -> tuple[Any, dict[str, Any], Path]:
 
 
 def guard_score(name: str) -> dict[str, float]:
-    """Node Recall and steps (means over :data:`GUARD`'s episodes) of ``name`` now."""
-    from sb3_essgg import evaluate
+    """Node Recall and steps (means over :data:`GUARD`'s episodes) of ``name`` now, in its
+    registry agent's env (visibility rule, step cap, wrappers)."""
+    import numpy as np
 
-    argv = ["--pretrained", name, "--scenes", GUARD["scenes"], "--episodes",
-            str(GUARD["episodes"]), "--seed", str(GUARD["seed"]), "--plots", "0"]
-    results = evaluate.main([*argv, *(["--deterministic"] if GUARD["deterministic"] else [])])
-    (by_agent,) = results.values()
-    overall = next(iter(by_agent.values()))["summary"]["overall"]
-    return {"node_recall": float(overall["node_recall_mean"]),
-            "steps": float(overall["steps_mean"])}
+    from sb3_essgg.checkpoints import make_eval_env
+    from sb3_essgg.experiments.episodes import run_episodes
+
+    model, config, _ = load(name)
+    env = make_eval_env(config, scenes=GUARD["scenes"])
+    try:
+        records = run_episodes(env, model, GUARD["episodes"], seed=GUARD["seed"],
+                               deterministic=GUARD["deterministic"])
+    finally:
+        env.close()
+    return {"node_recall": float(np.mean([r["node_recall"] for r in records])),
+            "steps": float(np.mean([r["steps"] for r in records]))}
 
 
 def check(name: str) -> dict[str, float]:

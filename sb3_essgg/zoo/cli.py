@@ -1,7 +1,7 @@
 """The ``train.py`` / ``enjoy.py`` command lines: rl-zoo3's own, with this project's additions.
 
-``train.py`` (``essgg-train``) keeps every zoo flag and adds, before ``rl_zoo3.train.train``
-parses ``sys.argv``:
+``train.py`` (``essgg-train``, :func:`sb3_essgg.train.train_main`) keeps every zoo flag and
+adds, before ``rl_zoo3.train.train`` parses ``sys.argv``:
 
 * ``--agent NAME``: train the registry entry ``NAME`` (:mod:`sb3_essgg.zoo.registry`), i.e.
   ``--algo`` its algorithm and ``--conf-file`` a config that looks it up, so it works from any
@@ -25,10 +25,8 @@ Flags are read with :mod:`argparse` like the zoo reads them, so ``--algo=a2c`` a
 from __future__ import annotations
 
 import argparse
-import functools
 import runpy
 import sys
-import tempfile
 from pathlib import Path
 from typing import Any
 
@@ -74,7 +72,7 @@ def load_config(path: str | Path) -> dict[str, Any]:
     return ns["hyperparams"]
 
 
-def _agent_parser() -> argparse.ArgumentParser:
+def agent_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="train.py", add_help=False, allow_abbrev=False)
     p.add_argument("--agent", default=None, metavar="NAME",
                    help="train the registry entry NAME (sb3_essgg.zoo.registry), from any "
@@ -104,7 +102,7 @@ def with_agent_config(argv: list[str], folder: str | Path) -> list[str]:
     :raises ValueError: ``--agent`` beside ``--conf-file``, or beside a different ``--algo``
         or ``--env``.
     """
-    agent_args, argv = _agent_parser().parse_known_args(argv)
+    agent_args, argv = agent_parser().parse_known_args(argv)
     name, args = agent_args.agent, parse_known(argv)
     given_algo = any(a == "--algo" or a.startswith("--algo=") for a in argv)
     given_env = any(a == "--env" or a.startswith("--env=") for a in argv)
@@ -145,50 +143,6 @@ def with_eval_env_kwargs(argv: list[str]) -> list[str]:
     kwargs = config_env_kwargs(argv)
     return [*argv, "--eval-env-kwargs", *(f"{k}:{v!r}" for k, v in kwargs.items())] \
         if kwargs else argv
-
-
-def train_main(argv: list[str] | None = None) -> None:
-    """``python train.py …``: the zoo's training with this project's algorithms registered."""
-    import rl_zoo3.train as zoo_train
-
-    from sb3_essgg.tuning.manager import TuningExperimentManager
-    from sb3_essgg.tuning.options import split_tuning_argv
-    from sb3_essgg.zoo.registration import register_zoo
-
-    argv = sys.argv[1:] if argv is None else argv
-    register_zoo()  # recurrent_a2c, reinforce: before the zoo builds its --algo choices
-    if "-h" in argv or "--help" in argv:
-        _print_help(zoo_train.train)
-    with tempfile.TemporaryDirectory(prefix="essgg-agent-") as folder:
-        try:
-            argv = with_default_threads(with_eval_env_kwargs(with_agent_config(argv, folder)))
-        except (ValueError, FileNotFoundError) as err:
-            raise SystemExit(f"train.py: {err}") from None
-        # The tuning flags (--seeds-per-trial, …) are ours: removed before the zoo parses argv.
-        zoo_argv, tuning = split_tuning_argv(argv)
-        sys.argv = [sys.argv[0], *zoo_argv]
-        zoo_manager = zoo_train.ExperimentManager
-        zoo_train.ExperimentManager = functools.partial(TuningExperimentManager, tuning=tuning)
-        try:
-            zoo_train.train()
-        finally:
-            zoo_train.ExperimentManager = zoo_manager
-
-
-def _print_help(zoo_train: Any) -> None:
-    """The zoo's ``--help``, then the flags this module and the tuning add; exits."""
-    from sb3_essgg.tuning.options import _parser as tuning_parser
-
-    sys.argv = [sys.argv[0], "--help"]
-    try:
-        zoo_train()
-    except SystemExit:
-        pass
-    print("\nsb3_essgg additions:")
-    print(_agent_parser().format_help().split("\n", 1)[1].strip("\n"))
-    print("\ntuning flags (with -optimize; sb3_essgg.tuning.options):")
-    print(tuning_parser().format_help().split("\n\n", 1)[1].rstrip())
-    raise SystemExit(0)
 
 
 def enjoy_main(argv: list[str] | None = None) -> None:

@@ -62,7 +62,7 @@ def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "r
         max_steps / visibility_update: the env setting (step cap, visibility rule).
         n_envs / n_steps: PPO's rollout, ``n_envs × n_steps`` env steps per update.
         dagger: the DAgger phase and imitation term of the zoo's ``dagger_ppo``
-            (:class:`~sb3_essgg.imitation.dagger.DAggerPPO` arguments, e.g. ``dagger_states``);
+            (:class:`~sb3_essgg.dagger_ppo.DAggerPPO` arguments, e.g. ``dagger_states``);
             None for plain PPO.
     """
     check_reward(reward)

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from sb3_essgg.imitation.dagger import DAggerPPO
+from sb3_essgg.dagger_ppo import DAggerPPO
 from sb3_essgg.recurrent_a2c import RecurrentA2C
 from sb3_essgg.reinforce import REINFORCE
 

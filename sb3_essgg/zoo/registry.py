@@ -34,7 +34,7 @@ STRICT = {"visibility_update": "once_per_position"}
 #: env's rollout per minibatch, the one-call LSTM replay.
 GSSG_FAST = {"node_frame": "egocentric", "graphs": ["gssg"], "n_epochs": 2, "batch_envs": 1,
              "lstm_policy": SEGMENTED}
-#: The DAgger phase of the ``*_dagger`` explorers (imitation/dagger.py): 40k expert-labelled
+#: The DAgger phase of the ``*_dagger`` explorers (dagger_ppo/dagger_ppo.py): 40k expert-labelled
 #: env steps in 4 rounds (β 1, 0.5, 0.25, 0.125), 8 cloning epochs a round, then the cloning
 #: term decaying over 100k PPO steps.
 DAGGER = {"dagger_states": 40_000, "dagger_iterations": 4, "dagger_beta": 0.5, "bc_epochs": 8,
@@ -90,7 +90,7 @@ AGENTS: dict[str, AgentSpec] = _entries(
               "(the quick start, minutes)", "explorer",
               {"rho": 0.003, "n_timesteps": 50_000, "n_envs": 4, "n_steps": 128},
               deterministic=True, report=EXPLORER_REPORT),
-    # -- DAgger with the oracle expert before PPO (imitation/dagger.py)
+    # -- DAgger with the oracle expert before PPO (dagger_ppo/dagger_ppo.py)
     AgentSpec("explorer_dagger", "dagger_ppo",
               "as explorer_thesis, the first 40k of its 400k steps DAgger with the oracle "
               "(4 rounds), then PPO with a decaying cloning term", "explorer",

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python -m sb3_essgg.imitation.compare --encoder logs/pretrain/encoder.pt \
+    python -m sb3_essgg.experiments.warm_start --encoder logs/pretrain/encoder.pt \
         [--conf hyperparams/a2c_graph.py] [--timesteps 20000] [--seeds 0 1] [--window 2000] \
         [--out logs/compare]
 
