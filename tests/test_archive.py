@@ -90,3 +90,32 @@ def test_archive_never_replaces_a_run_with_other_settings(tmp_path, preset, no_t
     assert json.loads((kept / "result.json").read_text())["hash"] == old_hash
     assert json.loads((dest / "runs" / RUN / "result.json").read_text())["hash"] == "f" * 64
     archive.main([str(out), str(dest)])  # same settings again: replaced as before, no refusal
+
+
+def test_tensorboard_scalars_are_archived_as_one_table(tmp_path):
+    """The archive leaves the event files out and keeps their scalars (what the report's
+    entropy plot reads) as scalars.csv.gz, which the report reads the same way."""
+    from stable_baselines3.common.logger import configure
+
+    from sb3_essgg.experiments import scalars
+
+    run = tmp_path / "runs" / "r"
+    logger = configure(str(run / "tb" / "ESSGG-v0" / "A2C_1"), ["tensorboard"])
+    for step in (10, 20):
+        logger.record("train/entropy", step / 10)
+        logger.dump(step)
+    logger.close()
+    table = scalars.run_scalars(run)
+    rows = table[table["tag"] == "train/entropy"]
+    assert rows[["step", "value"]].values.tolist() == [[10, 1.0], [20, 2.0]]
+    assert set(rows["log"]) == {"ESSGG-v0/A2C_1"}
+    dst = tmp_path / "archived"
+    dst.mkdir()
+    assert scalars.write_scalars(run, dst) and not list(dst.rglob("events.out.tfevents.*"))
+    again = scalars.run_scalars(dst)
+    keys = ["log", "tag", "step"]
+    assert again[keys].values.tolist() == table[keys].values.tolist()
+    assert again["value"].tolist() == pytest.approx(table["value"].tolist())
+    events = next(run.rglob("events.out.tfevents.*")).name
+    assert archive._left_out("tb", [events, "0.monitor.csv"]) == {events}
+    assert scalars.run_scalars(tmp_path / "nothing").empty

@@ -8,7 +8,8 @@ checkpoints, VecNormalize statistics, torch saves) and the zoo's printout and co
 (its lines not yet there, appended in order, so a later invocation still wins). In the text
 records the absolute path of ``OUT`` is written ``OUT``: an archive is read on other machines.
 What is left is what :mod:`.report` reads: the evaluation tables, the Monitor CSVs, the
-TensorBoard logs, the settings and result records, the trajectory images. Then
+settings and result records, the trajectory images, and the TensorBoard scalars as one table
+(``scalars.csv.gz``, :mod:`.scalars`) instead of the event files. Then
 ``python -m sb3_essgg.experiments.report DEST`` writes the same report as for ``OUT``, and
 archives of several folders (other seeds, other machines) merge into one report.
 
@@ -30,6 +31,7 @@ import sys
 from pathlib import Path
 
 from sb3_essgg.experiments.invocations import FILE
+from sb3_essgg.experiments.scalars import write_scalars
 from sb3_essgg.experiments.specs import RunSettingsError
 from sb3_essgg.io import atomic_write_text, read_json
 from sb3_essgg.scripts import run_command
@@ -37,6 +39,8 @@ from sb3_essgg.scripts import run_command
 #: Suffixes and names of the files an archive leaves out: what the report never reads.
 MODEL_SUFFIXES = (".zip", ".pkl", ".pt", ".pth")
 LEFT_OUT = ("train.log", "command.txt")
+#: TensorBoard event files: their scalars are kept as one table (:mod:`.scalars`).
+EVENTS = "events.out.tfevents."
 #: Text records in which the experiment folder's path is written ``OUT``.
 TEXT_SUFFIXES = (".json", ".jsonl", ".yml", ".yaml", ".py", ".txt")
 #: (folder of ``OUT``, the record that says a folder in it is finished)
@@ -44,7 +48,8 @@ FINISHED = (("runs", "result.json"), ("baselines", "done.json"))
 
 
 def _left_out(folder: str, names: list[str]) -> set[str]:
-    return {n for n in names if n.endswith(MODEL_SUFFIXES) or n in LEFT_OUT}
+    return {n for n in names if n.endswith(MODEL_SUFFIXES) or n in LEFT_OUT
+            or n.startswith(EVENTS)}
 
 
 def _redacted(text: str, out: Path) -> str:
@@ -72,6 +77,8 @@ def _replace_folder(src: Path, dst: Path, out: Path) -> None:
         if stale.exists():
             shutil.rmtree(stale)
     shutil.copytree(src, tmp, ignore=_left_out)
+    if write_scalars(src, tmp):
+        shutil.rmtree(tmp / "tb", ignore_errors=True)  # only empty folders left there
     _redact(tmp, out)
     if dst.exists():
         dst.rename(old)

@@ -71,6 +71,7 @@ from sb3_essgg.experiments.plots import (  # noqa: E402
     save_figure,
     steps_axis,
 )
+from sb3_essgg.experiments.scalars import run_scalars  # noqa: E402
 from sb3_essgg.experiments.segments import train_log  # noqa: E402
 from sb3_essgg.experiments.specs import VISIBILITY_NOTE, rule_of
 from sb3_essgg.experiments.stats import bootstrap_diff, verdict  # noqa: E402
@@ -288,19 +289,16 @@ def plot_training(out: Path, report: Path, runs: list[dict[str, Any]], smooth: i
 
 
 def plot_entropy(out: Path, report: Path, runs: list[dict[str, Any]]) -> list[str]:
-    """Policy entropy during training, read from the TensorBoard logs of ``runs``."""
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
+    """Policy entropy during training, from the runs' TensorBoard scalars (:mod:`.scalars`)."""
     series: dict[str, list[tuple[np.ndarray, np.ndarray]]] = {}
     for res in runs:
-        for events in sorted((out / "runs" / res["run"] / "tb").rglob("events.out.tfevents.*")):
-            acc = EventAccumulator(str(events.parent))
-            acc.Reload()
+        table = run_scalars(out / "runs" / res["run"])
+        for _, log in table.groupby("log", sort=True):
             for tag, sign in (("train/entropy", 1.0), ("train/entropy_loss", -1.0)):
-                if tag in acc.Tags().get("scalars", []):
-                    ev = acc.Scalars(tag)
+                rows = log[log["tag"] == tag]
+                if len(rows):
                     series.setdefault(res["spec"]["agent"], []).append(
-                        (np.array([e.step for e in ev]), sign * np.array([e.value for e in ev])))
+                        (rows["step"].to_numpy(), sign * rows["value"].to_numpy()))
                     break
     if not series:
         return []
