@@ -22,6 +22,9 @@ newline first, so the next record is not glued onto the torn one), and a reader 
 that does not parse with a warning naming the file and the line number, keeping every other
 record.
 
+:func:`stored` finds a file kept gzip-compressed (an archive stores ``x.csv`` as ``x.csv.gz``):
+:func:`read_file` and :func:`read_monitor_csv` read either, :func:`table_files` globs both.
+
 :func:`read_monitor_csv` reads SB3's Monitor CSVs, written a row at a time by a process that
 may be killed mid-row: a last row without its line end is torn and dropped with a warning (the
 rows before it are kept); a row in the middle that does not fit the header is a
@@ -31,6 +34,7 @@ rows before it are kept); a row in the middle that does not fit the header is a
 from __future__ import annotations
 
 import csv
+import gzip
 import io
 import json
 import os
@@ -64,15 +68,44 @@ class CorruptFileError(ValueError):
     """A file that exists but does not read back as what it should be."""
 
 
+#: The suffix of a file kept gzip-compressed beside its name (``x.csv`` → ``x.csv.gz``).
+GZ = ".gz"
+
+
+def stored(path: PathLike) -> Path:
+    """``path``, or its gzip-compressed ``path.gz`` where only that exists."""
+    path = Path(path)
+    packed = path.with_name(path.name + GZ)
+    return packed if not path.is_file() and packed.is_file() else path
+
+
+def table_files(folder: PathLike, pattern: str) -> list[Path]:
+    """The files of ``folder`` matching ``pattern``, plain or gzip-compressed, sorted by their
+    plain name (a name present both ways counts once, as the plain file)."""
+    folder = Path(folder)
+    found = {p.name: p for p in folder.glob(pattern + GZ)}
+    found = {name[:-len(GZ)]: p for name, p in found.items()}
+    found.update({p.name: p for p in folder.glob(pattern)})
+    return [found[name] for name in sorted(found)]
+
+
+def read_text(path: PathLike) -> str:
+    """The UTF-8 text of ``path`` (a ``.gz`` file decompressed)."""
+    path = Path(path)
+    if path.name.endswith(GZ):
+        return gzip.decompress(path.read_bytes()).decode("utf-8")
+    return path.read_text(encoding="utf-8")
+
+
 def read_file(path: PathLike, load: Callable[[Path], T], what: str, fix: str) -> T:
     """``load(path)``; a file that does not parse raises :class:`CorruptFileError`.
 
     :param what: how the message names the file, e.g. ``"run record"``.
     :param fix: what to do about it, e.g. ``"delete it and rerun to recompute the run"``.
     A missing file raises ``FileNotFoundError`` naming ``what`` (callers check presence first
-    where absence is normal).
+    where absence is normal). Where only ``path.gz`` exists, that is read (:func:`stored`).
     """
-    path = Path(path)
+    path = stored(path)
     if not path.is_file():
         raise FileNotFoundError(f"{what} {str(path)!r} does not exist; {fix}")
     try:
@@ -158,7 +191,7 @@ def _monitor_rows(path: Path) -> tuple[pd.DataFrame, dict[str, Any]]:
     """(the rows without a torn last one, the JSON header) of a Monitor CSV."""
     import pandas as pd
 
-    text = path.read_text(encoding="utf-8")
+    text = read_text(path)
     first, _, body = text.partition("\n")
     if not first.startswith("#"):
         raise ValueError("the first line is not the Monitor's '#{...}' header")

@@ -11,6 +11,7 @@ from runner_standin import RUN, run_main
 
 from sb3_essgg.experiments import archive
 from sb3_essgg.experiments.report import write_report
+from sb3_essgg.io import read_text
 
 
 def _tables(folder):
@@ -30,7 +31,11 @@ def test_report_of_an_archive_equals_the_experiments_and_has_no_checkpoints(
         f"{kind}/{p.name}" for kind in ("runs", "baselines") for p in (out / kind).iterdir())
     assert not list(dest.rglob("*.zip"))
     for path in dest.rglob("*"):  # the experiment's path is written OUT: readable elsewhere
-        assert path.suffix == ".png" or not path.is_file() or str(out) not in path.read_text()
+        assert path.suffix == ".png" or not path.is_file() or str(out) not in read_text(path)
+    tables = [p.relative_to(dest) for p in dest.rglob("*.csv*")]
+    assert tables and all(p.name.endswith(".csv.gz") for p in tables)  # kept compressed
+    assert {p.with_suffix("") for p in tables} == {p.relative_to(out) for p in out.rglob("*.csv")
+                                                   if "report" not in p.parts}
     write_report(dest)
     for name, table in _tables(out).items():
         pd.testing.assert_frame_equal(_tables(dest)[name], table, obj=name)

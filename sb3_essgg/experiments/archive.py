@@ -7,9 +7,10 @@ checkpoints, VecNormalize statistics, torch saves) and the zoo's printout and co
 (``train.log``, ``command.txt``), and merges ``OUT``'s ``invocations.jsonl`` into ``DEST``'s
 (its lines not yet there, appended in order, so a later invocation still wins). In the text
 records the absolute path of ``OUT`` is written ``OUT``: an archive is read on other machines.
-What is left is what :mod:`.report` reads: the evaluation tables, the Monitor CSVs, the
-settings and result records, the trajectory images, and the TensorBoard scalars as one table
-(``scalars.csv.gz``, :mod:`.scalars`) instead of the event files. Then
+What is left is what :mod:`.report` reads: the evaluation tables and the Monitor CSVs
+(gzip-compressed, ``*.csv.gz``: every reader takes either), the settings and result records,
+the trajectory images, and the TensorBoard scalars as one table (``scalars.csv.gz``,
+:mod:`.scalars`) instead of the event files. Then
 ``python -m sb3_essgg.experiments.report DEST`` writes the same report as for ``OUT``, and
 archives of several folders (other seeds, other machines) merge into one report.
 
@@ -26,6 +27,7 @@ archived folder to ``DEST/replaced/<kind>-<name>-<n>/`` (both are kept; the repo
 from __future__ import annotations
 
 import argparse
+import gzip
 import shutil
 import sys
 from pathlib import Path
@@ -33,7 +35,7 @@ from pathlib import Path
 from sb3_essgg.experiments.invocations import FILE
 from sb3_essgg.experiments.scalars import write_scalars
 from sb3_essgg.experiments.specs import RunSettingsError
-from sb3_essgg.io import atomic_write_text, read_json
+from sb3_essgg.io import GZ, atomic_write_bytes, atomic_write_text, read_json
 from sb3_essgg.scripts import run_command
 
 #: Suffixes and names of the files an archive leaves out: what the report never reads.
@@ -50,6 +52,17 @@ FINISHED = (("runs", "result.json"), ("baselines", "done.json"))
 def _left_out(folder: str, names: list[str]) -> set[str]:
     return {n for n in names if n.endswith(MODEL_SUFFIXES) or n in LEFT_OUT
             or n.startswith(EVENTS)}
+
+
+def compress_tables(folder: Path) -> int:
+    """gzip every CSV table under ``folder`` in place (``x.csv`` → ``x.csv.gz``, which every
+    reader finds: :func:`sb3_essgg.io.stored`); the number compressed."""
+    tables = sorted(p for p in folder.rglob("*.csv") if p.is_file())
+    for path in tables:
+        atomic_write_bytes(path.with_name(path.name + GZ),
+                           gzip.compress(path.read_bytes(), mtime=0))
+        path.unlink()
+    return len(tables)
 
 
 def _redacted(text: str, out: Path) -> str:
@@ -77,6 +90,7 @@ def _replace_folder(src: Path, dst: Path, out: Path) -> None:
         if stale.exists():
             shutil.rmtree(stale)
     shutil.copytree(src, tmp, ignore=_left_out)
+    compress_tables(tmp)
     if write_scalars(src, tmp):
         shutil.rmtree(tmp / "tb", ignore_errors=True)  # only empty folders left there
     _redact(tmp, out)

@@ -29,7 +29,7 @@ import pandas as pd
 
 from sb3_essgg.experiments.episodes import HASH_COLUMN
 from sb3_essgg.experiments.specs import rule_of
-from sb3_essgg.io import read_file
+from sb3_essgg.io import read_file, stored
 
 CURVE_COLUMNS = ["env_steps", "split", "node_recall", "node_recall_ci95", "steps", "random_eq",
                  "random_eq_ci95"]
@@ -50,7 +50,7 @@ def collect_curves(out: Path, runs: list[dict[str, Any]]) -> pd.DataFrame:
     frames = []
     for res in runs:
         path = out / "runs" / res["run"] / "curve.csv"
-        if path.is_file():
+        if stored(path).is_file():
             spec = res["spec"]
             df = read_curve(path)
             if HASH_COLUMN in df.columns and res.get("curve"):

@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 from tqdm import tqdm
 
-from sb3_essgg.io import CorruptFileError, atomic_open, read_csv_table
+from sb3_essgg.io import CorruptFileError, atomic_open, read_csv_table, stored
 from sb3_essgg.metrics import aggregate
 
 METRICS = ("node_recall", "steps", "edge_recall", "path_length", "move_success_rate", "return")
@@ -133,7 +133,7 @@ def check_table(path: Path, settings_hash: str | None, episodes: int | None
     """(the table, None) if ``path`` holds the finished table of ``settings_hash`` with
     ``episodes`` rows, else (None, why not: ``"missing"``, unreadable, other settings, too
     few rows). None for either expectation skips that check."""
-    if not path.is_file():
+    if not stored(path).is_file():
         return None, "missing"
     try:
         df = read_table(path)

@@ -17,6 +17,7 @@ from sb3_essgg.experiments.curve import CURVE_COLUMNS, read_curve
 from sb3_essgg.experiments.episodes import HASH_COLUMN, ensure_table, play, write_table
 from sb3_essgg.experiments.segments import checkpoints, latest_checkpoint
 from sb3_essgg.experiments.specs import EvalConfig, RunSpec, curve_hash, table_hash
+from sb3_essgg.io import stored
 from sb3_essgg.metrics import mean_and_ci
 from sb3_essgg.scenes import SYMMETRIC_SPLITS
 
@@ -131,7 +132,7 @@ def evaluate_curve(spec: RunSpec, run_dir: Path, trained: str) -> pd.DataFrame:
     columns = [*CURVE_COLUMNS, HASH_COLUMN]
     current = curve_hash(spec, trained)
     rows = [r for r in read_curve(path).to_dict("records")
-            if r.get(HASH_COLUMN) == current] if path.is_file() else []
+            if r.get(HASH_COLUMN) == current] if stored(path).is_file() else []
     done = {(int(r["env_steps"]), str(r["split"])) for r in rows}
     for steps, ckpt in checkpoints(run_dir):
         todo = [s for s in ev.splits if (steps, s) not in done and s not in SYMMETRIC_SPLITS]

@@ -20,7 +20,7 @@ import pandas as pd
 
 from sb3_essgg.experiments.episodes import check_table
 from sb3_essgg.experiments.invocations import read_invocations, unrecorded
-from sb3_essgg.io import CorruptFileError, read_json
+from sb3_essgg.io import GZ, CorruptFileError, read_json, table_files
 
 RERUN = "rerun the ablation runner with the same options to recompute it"
 
@@ -49,7 +49,8 @@ def planned(out: Path) -> dict[str, str] | None:
 
 def _tables(folder: Path, record: dict[str, Any], episodes: int, inv: Inventory) -> None:
     """Load the current tables ``record`` lists (legacy records: every CSV, unchecked)."""
-    listed = record.get("tables") or {p.name: None for p in sorted(folder.glob("*.csv"))}
+    listed = record.get("tables") or {p.name.removesuffix(GZ): None
+                                      for p in table_files(folder, "*.csv")}
     good = inv.tables.setdefault(folder, {})
     for name, expected in sorted(listed.items()):
         df, problem = check_table(folder / name, expected, episodes if expected else None)

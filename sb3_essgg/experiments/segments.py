@@ -12,7 +12,7 @@ from typing import Any
 import pandas as pd
 
 from sb3_essgg import ENV_ID
-from sb3_essgg.io import read_json, read_monitor_csv
+from sb3_essgg.io import read_json, read_monitor_csv, table_files
 
 
 def _zip_steps(path: Path) -> int | None:
@@ -76,7 +76,7 @@ def train_log(run_dir: Path) -> pd.DataFrame:
     for seg in read_progress(run_dir)["segments"]:
         parts = [read_monitor_csv(path, f"training episodes are lost: delete the run folder "
                                         f"{str(run_dir)!r} to retrain the run")[0]
-                 for path in sorted((run_dir / seg["experiment"]).glob("*.monitor.csv"))]
+                 for path in table_files(run_dir / seg["experiment"], "*.monitor.csv")]
         if not parts:
             continue
         df = pd.concat(parts, ignore_index=True).sort_values("t", kind="stable")
@@ -90,6 +90,6 @@ def train_log(run_dir: Path) -> pd.DataFrame:
 def trained_episodes(run_dir: Path, steps: int) -> int:
     """Training episodes of the run that ended within its first ``steps`` env steps (those
     its newest checkpoint was trained on; later ones of a killed segment are retrained)."""
-    if not any(run_dir.glob("logs/*/*/*.monitor.csv")):
+    if not any(run_dir.glob("logs/*/*/*.monitor.csv*")):  # plain or archived (.gz)
         return 0
     return int((train_log(run_dir)["env_step"] <= steps).sum())

@@ -24,7 +24,7 @@ import pandas as pd
 from sb3_essgg.arguments import count, index
 from sb3_essgg.checkpoints import experiment_dir
 from sb3_essgg.experiments.plots import finish_step_axes, mean_band, save_figure
-from sb3_essgg.io import read_monitor_csv
+from sb3_essgg.io import read_monitor_csv, table_files
 from sb3_essgg.scripts import run_command
 
 
@@ -36,7 +36,7 @@ def training_episodes(run: Path) -> pd.DataFrame:
     :raises ValueError: the Monitor CSVs lack ``node_recall`` (a config without the
         project's ``monitor_kwargs``).
     """
-    files = sorted(Path(run).glob("*monitor.csv"))
+    files = table_files(run, "*monitor.csv")
     if not files:
         raise FileNotFoundError(f"{run}: no Monitor CSV (*.monitor.csv) in this experiment "
                                 "folder; expected a zoo experiment folder")
