@@ -123,4 +123,6 @@ def test_tensorboard_scalars_are_archived_as_one_table(tmp_path):
     assert again["value"].tolist() == pytest.approx(table["value"].tolist())
     events = next(run.rglob("events.out.tfevents.*")).name
     assert archive._left_out("tb", [events, "0.monitor.csv"]) == {events}
+    kept = archive._left_out("eval/test_agent", ["episode_0.png", "episode_1.png"])
+    assert kept == {"episode_1.png"}  # the report shows episode 0 only
     assert scalars.run_scalars(tmp_path / "nothing").empty

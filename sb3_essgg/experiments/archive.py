@@ -9,7 +9,7 @@ checkpoints, VecNormalize statistics, torch saves) and the zoo's printout and co
 records the absolute path of ``OUT`` is written ``OUT``: an archive is read on other machines.
 What is left is what :mod:`.report` reads: the evaluation tables and the Monitor CSVs
 (gzip-compressed, ``*.csv.gz``: every reader takes either), the settings and result records,
-the trajectory images, and the TensorBoard scalars as one table (``scalars.csv.gz``,
+the first trajectory image of each evaluation, and the TensorBoard scalars as one table (``scalars.csv.gz``,
 :mod:`.scalars`) instead of the event files. Then
 ``python -m sb3_essgg.experiments.report DEST`` writes the same report as for ``OUT``, and
 archives of several folders (other seeds, other machines) merge into one report.
@@ -43,6 +43,8 @@ MODEL_SUFFIXES = (".zip", ".pkl", ".pt", ".pth")
 LEFT_OUT = ("train.log", "command.txt")
 #: TensorBoard event files: their scalars are kept as one table (:mod:`.scalars`).
 EVENTS = "events.out.tfevents."
+#: The one trajectory image of an evaluation the report shows (``eval/<split>_<who>/``).
+KEPT_TRAJECTORY = "episode_0.png"
 #: Text records in which the experiment folder's path is written ``OUT``.
 TEXT_SUFFIXES = (".json", ".jsonl", ".yml", ".yaml", ".py", ".txt")
 #: (folder of ``OUT``, the record that says a folder in it is finished)
@@ -51,7 +53,8 @@ FINISHED = (("runs", "result.json"), ("baselines", "done.json"))
 
 def _left_out(folder: str, names: list[str]) -> set[str]:
     return {n for n in names if n.endswith(MODEL_SUFFIXES) or n in LEFT_OUT
-            or n.startswith(EVENTS)}
+            or n.startswith(EVENTS) or (n.startswith("episode_") and n.endswith(".png")
+                                        and n != KEPT_TRAJECTORY)}
 
 
 def compress_tables(folder: Path) -> int:
