@@ -64,6 +64,16 @@ def make_eval_env(config: dict[str, Any], **overrides: Any) -> gym.Env:
     return wrapper(env) if wrapper is not None else env
 
 
+def make_agent_env(agent: str, vision: str = "none", **overrides: Any) -> gym.Env:
+    """``ESSGG-v0`` as registry agent ``agent`` trains on it (its ``env_kwargs`` and wrappers:
+    the explorers' map, the graph agents' scalars, …), with ``overrides`` applied to the env
+    kwargs: the entry point of ``ESSGG-Agent-v0``, so that every agent's checkpoint loads with
+    one registered id, ``PPO.load(path, env=gym.make("ESSGG-Agent-v0", agent=NAME))``."""
+    from sb3_essgg.zoo.registry import agent_hyperparams
+
+    return make_eval_env(agent_hyperparams(agent, vision), **overrides)
+
+
 def space_differences(trained: gym.Space, given: gym.Space) -> list[str]:
     """One short line per difference between a checkpoint's space and an env's (per key of a
     Dict space; Boxes by shape, dtype and bounds range, not their bound arrays); [] if equal."""

@@ -128,8 +128,10 @@ def test_train_py_trains_saves_logs_and_evaluates(tmp_path):
 
 
 @pytest.mark.parametrize("conf", sorted((ROOT / "hyperparams").glob("*.py")), ids=lambda p: p.stem)
-def test_repo_hyperparams_build_and_learn(conf):
-    """Each shipped config gives valid kwargs for its zoo algorithm (shrunk to run quickly)."""
+def test_repo_hyperparams_build_and_learn(conf, tmp_path):
+    """Each shipped config gives valid kwargs for its zoo algorithm (shrunk to run quickly),
+    and its checkpoint loads with the algorithm's class on the one env id of every registry
+    agent, ``gym.make("ESSGG-Agent-v0", agent=NAME)``."""
     import gymnasium as gym
     from rl_zoo3 import ALGOS
 
@@ -182,6 +184,10 @@ def test_repo_hyperparams_build_and_learn(conf):
     assert model.num_timesteps >= 16 + dagger and model._n_updates >= 1
     assert any(not torch.equal(a, b) for a, b in zip(before, model.policy.parameters(),
                                                       strict=True)), "no parameter changed"
+    model.save(tmp_path / "model.zip")
+    agent_env = gym.make("ESSGG-Agent-v0", agent=conf.stem, scenes="FloorPlan4")
+    loaded = algo.load(tmp_path / "model.zip", env=agent_env, device="cpu")
+    assert loaded.observation_space == model.observation_space
 
 
 CACHED_CONF = '''

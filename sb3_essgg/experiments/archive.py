@@ -9,8 +9,8 @@ checkpoints, VecNormalize statistics, torch saves) and the zoo's printout and co
 records the absolute path of ``OUT`` is written ``OUT``: an archive is read on other machines.
 What is left is what :mod:`.report` reads: the evaluation tables and the Monitor CSVs
 (gzip-compressed, ``*.csv.gz``: every reader takes either), the settings and result records,
-the first trajectory image of each evaluation, and the TensorBoard scalars as one table (``scalars.csv.gz``,
-:mod:`.scalars`) instead of the event files. Then
+the first trajectory image of each evaluation, and the TensorBoard scalars as one table
+(``scalars.csv.gz``, :mod:`.scalars`) instead of the event files. Then
 ``python -m sb3_essgg.experiments.report DEST`` writes the same report as for ``OUT``, and
 archives of several folders (other seeds, other machines) merge into one report.
 
