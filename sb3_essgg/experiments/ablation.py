@@ -37,7 +37,7 @@ import argparse
 import os
 import sys
 import traceback
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from importlib import resources
 from multiprocessing import get_context
 from pathlib import Path
@@ -50,6 +50,7 @@ from sb3_essgg.arguments import count
 from sb3_essgg.envs.graph_state import VISIBILITY_MODES
 from sb3_essgg.experiments.baselines import BaselineSpec
 from sb3_essgg.experiments.invocations import append_invocation
+from sb3_essgg.experiments.progress import POLL_S, StepsBar
 from sb3_essgg.experiments.schema import PresetError, validate_preset
 from sb3_essgg.experiments.specs import WORKER_THREADS, EvalConfig, RunSpec
 from sb3_essgg.experiments.study import preset_agents, with_agent_defaults
@@ -159,7 +160,9 @@ def _init_worker() -> None:
 
 def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
             backend: str = "local", address: str | None = None) -> list[dict[str, Any]]:
-    """Execute ``specs`` (finished ones are skipped inside each run); a bar over runs."""
+    """Execute ``specs`` (finished ones are skipped inside each run); a bar over runs, and
+    with other processes a bar over the env steps their runs have trained
+    (:class:`~sb3_essgg.experiments.progress.StepsBar`)."""
     results: list[dict[str, Any]] = []
     bar = tqdm(total=len(specs), desc="runs", unit="run")
     if backend == "ray":
@@ -174,11 +177,15 @@ def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
                                                "MKL_NUM_THREADS": str(WORKER_THREADS)}})
         task = ray.remote(num_cpus=1)(_execute)
         pending = {task.remote(s, str(out)): s for s in specs}
+        steps = StepsBar(specs, out)
         while pending:
-            done, _ = ray.wait(list(pending), num_returns=1)
-            results.append(ray.get(done[0]))
-            pending.pop(done[0])
-            bar.update()
+            done, _ = ray.wait(list(pending), num_returns=1, timeout=POLL_S)
+            for ref in done:
+                results.append(ray.get(ref))
+                pending.pop(ref)
+                bar.update()
+            steps.refresh()
+        steps.close()
     elif workers <= 1:
         for s in specs:
             results.append(_execute(s, str(out), progress_bar=True))
@@ -186,10 +193,15 @@ def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
     else:
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn"),
                                  initializer=_init_worker) as pool:
-            futures = [pool.submit(_execute, s, str(out)) for s in specs]
-            for fut in as_completed(futures):
-                results.append(fut.result())
-                bar.update()
+            pending = {pool.submit(_execute, s, str(out)) for s in specs}
+            steps = StepsBar(specs, out)
+            while pending:
+                done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    results.append(fut.result())
+                    bar.update()
+                steps.refresh()
+            steps.close()
     bar.close()
     return results
 
