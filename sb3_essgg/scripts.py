@@ -48,8 +48,8 @@ def run_command(entry: Callable[[], Any]) -> None:
         raise SystemExit(1) from None
 
 
-#: ``essgg <command>``: command → (module, function, what it does). Each also has its own
-#: console script ``essgg-<command>`` (below) and, but for the zoo's, a ``python -m`` form.
+#: ``essgg <command>``: command → (module, function, what it does). Each but the zoo's also has
+#: a ``python -m`` form; the zoo's are ``python train.py`` / ``enjoy.py`` / ``record_video.py``.
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "train": ("sb3_essgg.train", "train_main", "rl-zoo3 training (python train.py)"),
     "tune": ("sb3_essgg.train", "train_main", "rl-zoo3 training with -optimize (Optuna)"),
@@ -77,6 +77,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
                    "a scene file from a live AI2-THOR"),
     "relations": ("sb3_essgg.scenes.pipeline.relations", "main",
                   "re-extract and check the relations"),
+    "pretrained": ("sb3_essgg.pretrained", "main",
+                   "ship a pretrained agent, or re-play its guard evaluation"),
 }
 
 
@@ -107,98 +109,3 @@ def essgg() -> None:
         rest = ["-optimize", *rest]
     sys.argv = [f"essgg {name}", *rest]
     _command(name)
-
-
-def train() -> None:
-    """``essgg-train``: ``python train.py`` (rl-zoo3 training)."""
-    _command("train")
-
-
-def enjoy() -> None:
-    """``essgg-enjoy``: ``python enjoy.py`` (rl-zoo3 playback)."""
-    _command("enjoy")
-
-
-def evaluate() -> None:
-    """``essgg-evaluate``: ``python -m sb3_essgg.evaluate``."""
-    _command("evaluate")
-
-
-def plot_training() -> None:
-    """``essgg-plot-training``: ``python -m sb3_essgg.experiments.training_curve``."""
-    _command("plot")
-
-
-def tuning_report() -> None:
-    """``essgg-tuning-report``: ``python -m sb3_essgg.tuning.report``."""
-    _command("tuning-report")
-
-
-def demo() -> None:
-    """``essgg-demo``: ``python -m sb3_essgg.demo``."""
-    _command("demo")
-
-
-def convert() -> None:
-    """``essgg-convert``: ``python -m sb3_essgg.scenes.pipeline.convert``."""
-    _command("convert")
-
-
-def build_thor() -> None:
-    """``essgg-build-thor``: ``python -m sb3_essgg.scenes.pipeline.build_thor``."""
-    _command("build-thor")
-
-
-def relations() -> None:
-    """``essgg-relations``: ``python -m sb3_essgg.scenes.pipeline.relations``."""
-    _command("relations")
-
-
-def expert_report() -> None:
-    """``essgg-expert-report``: ``python -m sb3_essgg.expert.report``."""
-    _command("expert-report")
-
-
-def generate_demos() -> None:
-    """``essgg-generate-demos``: ``python -m sb3_essgg.expert.generate``."""
-    _command("generate-demos")
-
-
-def pretrain() -> None:
-    """``essgg-pretrain``: ``python -m sb3_essgg.imitation.pretrain``."""
-    _command("pretrain")
-
-
-def compare_warm_start() -> None:
-    """``essgg-compare-warm-start``: ``python -m sb3_essgg.experiments.warm_start``."""
-    _command("compare-warm-start")
-
-
-def ablation() -> None:
-    """``essgg-ablation``: ``python -m sb3_essgg.experiments.ablation``."""
-    _command("run")
-
-
-def report() -> None:
-    """``essgg-report``: ``python -m sb3_essgg.experiments.report``."""
-    _command("report")
-
-
-def archive() -> None:
-    """``essgg-archive``: ``python -m sb3_essgg.experiments.archive``."""
-    _command("archive")
-
-
-def thesis_tables() -> None:
-    """``essgg-thesis-tables``: ``python -m sb3_essgg.experiments.thesis_tables``."""
-    _command("thesis-tables")
-
-
-def optimal_length() -> None:
-    """``essgg-optimal-length``: ``python -m sb3_essgg.experiments.optimal_length``."""
-    _command("optimal-length")
-
-
-def record_video() -> None:
-    """``essgg-record-video``: ``python record_video.py`` (rl-zoo3 video recording)."""
-    _command("record-video")

@@ -1,4 +1,4 @@
-"""The registry of named agents is the one source: hyperparams files, presets, essgg-train."""
+"""The registry of named agents is the one source: hyperparams files, presets, essgg train."""
 
 from __future__ import annotations
 
@@ -137,8 +137,9 @@ def test_agent_flag_becomes_algo_and_a_lookup_config(tmp_path):
 
 
 def _train(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
-    """``essgg-train ARGS`` (the console script's function) in ``cwd``."""
-    code = "from sb3_essgg.scripts import train; train()"
+    """``essgg train ARGS`` (the console script's function) in ``cwd``."""
+    code = ("import sys; from sb3_essgg.scripts import essgg; "
+            "sys.argv = ['essgg', 'train', *sys.argv[1:]]; essgg()")
     env = {**os.environ, "OMP_NUM_THREADS": "1", "PYTHONPATH": str(ROOT)}
     return subprocess.run([sys.executable, "-c", code, *args], cwd=cwd, capture_output=True,
                           text=True, timeout=300, env=env)
@@ -181,7 +182,7 @@ def test_the_zoos_own_command_without_conf_file_gets_one_line_naming_it():
     line = zoo_command_problem(["--gym-packages", "sb3_essgg", "--algo", "a2c", "--env",
                                 "ESSGG-v0"], ids)
     assert "\n" not in line and "--conf-file hyperparams/a2c.py" in line
-    assert "essgg-train --agent a2c" in line and "MlpPolicy" in line
+    assert "essgg train --agent a2c" in line and "MlpPolicy" in line
     assert (HYPERPARAMS / "a2c.py").is_file()
     line = zoo_command_problem(["--algo=recurrent_a2c", "--env=ESSGG-Explorer-v0"], ids)
     assert "hyperparams/a2c_lstm.py" in line

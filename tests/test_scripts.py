@@ -20,19 +20,19 @@ def _exit(entry, capsys) -> tuple[int, list[str]]:
     return done.value.code, err.strip().splitlines()
 
 
-def test_a_user_error_of_a_console_script_is_one_line_and_exit_status_1(
+def test_a_user_error_of_a_command_is_one_line_and_exit_status_1(
         tmp_path, capsys, monkeypatch):
     monkeypatch.delenv("ESSGG_DEBUG", raising=False)
     out, dest = tmp_path / "out", tmp_path / "dest"
     out.mkdir()
-    monkeypatch.setattr(sys, "argv", ["essgg-archive", str(out), str(dest)])
-    code, err = _exit(scripts.archive, capsys)
+    monkeypatch.setattr(sys, "argv", ["essgg", "archive", str(out), str(dest)])
+    code, err = _exit(scripts.essgg, capsys)
     assert code == 1
     assert err == [f"error: {out}: no invocations.jsonl: not an experiment folder of the "
                    "ablation runner (python -m sb3_essgg.experiments.ablation --out)"]
     assert not dest.exists()  # nothing written
-    monkeypatch.setattr(sys, "argv", ["essgg-optimal-length", "--rho", "nan"])
-    code, err = _exit(scripts.optimal_length, capsys)  # usage errors keep argparse's status
+    monkeypatch.setattr(sys, "argv", ["essgg", "optimal-length", "--rho", "nan"])
+    code, err = _exit(scripts.essgg, capsys)  # usage errors keep argparse's status
     assert code == 2 and err[-1].endswith("error: argument --rho: 'nan': expected a finite "
                                           "number ≥ 0")
 

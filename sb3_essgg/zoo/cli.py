@@ -1,6 +1,6 @@
 """The ``train.py`` / ``enjoy.py`` command lines: rl-zoo3's own, with this project's additions.
 
-``train.py`` (``essgg-train``, :func:`sb3_essgg.train.train_main`) keeps every zoo flag and
+``train.py`` (``essgg train``, :func:`sb3_essgg.train.train_main`) keeps every zoo flag and
 adds, before ``rl_zoo3.train.train`` parses ``sys.argv``:
 
 * ``--agent NAME``: train the registry entry ``NAME`` (:mod:`sb3_essgg.zoo.registry`), i.e.

@@ -46,7 +46,7 @@ def zoo_command_problem(argv: Sequence[str], env_ids: Sequence[str]) -> str | No
                 "--conf-file hyperparams/explorer_thesis.py")
     name = DEFAULT_AGENT[args.algo]
     return (f"{why}: add --env ESSGG-v0 --conf-file hyperparams/{name}.py (a checkout's "
-            f"shipped configs), or run essgg-train --agent {name} from any folder")
+            f"shipped configs), or run essgg train --agent {name} from any folder")
 
 
 def _called_from_zoo_train() -> bool:

@@ -153,7 +153,7 @@ def agent_hyperparams(name: str, vision: str = "none",
 
 def registry_hyperparams(name: str) -> dict[str, Block]:
     """``{"ESSGG-v0": block}`` of entry ``name`` as shipped: the ``hyperparams`` of
-    ``hyperparams/<name>.py`` and of ``essgg-train --agent NAME``."""
+    ``hyperparams/<name>.py`` and of ``essgg train --agent NAME``."""
     return {ENV_ID: agent_hyperparams(name)}
 
 
