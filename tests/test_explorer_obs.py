@@ -158,3 +158,61 @@ def test_recall_reward_sums_to_recall_gain():
         _, r, term, trunc, info = env.step(np.array([1, 2]))
         total, t = total + r, t + 1
     assert total == pytest.approx(info["node_recall"] - start - 0.01 * t)
+
+
+def _ego_cells(env: ExplorerObservation) -> np.ndarray:
+    """(2, S, S) world cells of the egocentric pixels of the wrapper's last observation."""
+    (x, z), heading = env._prev  # the pose the last observation was made at
+    offx, offz = env._ego[heading]
+    return np.stack([x + offx, z + offz])
+
+
+def test_the_range_sensor_sees_floor_up_to_the_first_obstacle_and_marks_the_frontier():
+    from sb3_essgg.envs.explorer_obs import FREE_SPACE_CHANNELS
+
+    env = ExplorerObservation(gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False),
+                              radius=8, view_depth=6, free_space=True)
+    free_ch, blocked_ch, frontier_ch = (len(MAP_CHANNELS) + i
+                                        for i in range(len(FREE_SPACE_CHANNELS)))
+    obs, _ = env.reset(seed=0)
+    scene = env.unwrapped.scene
+    assert obs["map"].shape[0] == len(MAP_CHANNELS) + 3 and env.observation_space.contains(obs)
+    assert len(obs["scalars"]) == len(SCALARS) + 1 + 16
+    seen = []
+    for _ in range(4):  # a full turn on the spot
+        m = obs["map"]
+        cells = _ego_cells(env)
+        floor = np.vectorize(lambda x, z: scene.position_index_of_cell((int(x), int(z))) >= 0)(
+            *cells)
+        free, blocked = m[free_ch] > 0, m[blocked_ch] > 0
+        assert free[8, 8] and not (free & blocked).any()
+        assert floor[free].all() and not floor[blocked].any()  # the sensor is the geometry
+        assert (m[frontier_ch] <= m[free_ch]).all()  # the frontier lies on seen floor
+        assert obs["scalars"][len(SCALARS)] == pytest.approx(min(env._frontier().sum() / 20, 1))
+        seen.append(int((free | blocked).sum()))
+        obs, *_ = env.step(np.array([0, 1]))  # rotate on the spot
+    assert seen == sorted(seen) and seen[-1] > seen[0]  # the memory grows with the turn
+    plain = make()  # without free_space: the channels and scalars of before
+    o, _ = plain.reset(seed=0)
+    assert o["map"].shape[0] == len(MAP_CHANNELS) and len(o["scalars"]) == len(SCALARS) + 16
+
+
+def test_a_wall_hides_the_floor_behind_it():
+    """Line of sight: a cone cell behind a cell the agent cannot stand on is not seen."""
+    env = ExplorerObservation(gym.make("ESSGG-v0", scenes="FloorPlan1", observe_rgb=False),
+                              radius=8, view_depth=6, free_space=True)
+    env.reset(seed=0)
+    env._mem[:] = 0.0
+    env._floor[:] = True
+    (x, z), heading = env._prev
+    ix, iz = env._index(np.array((x, z)))
+    from sb3_essgg.envs.motion import AHEAD
+
+    ax, az = AHEAD[heading]
+    env._floor[ix + 2 * ax, iz + 2 * az] = False  # an obstacle two cells ahead
+    env._sense_floor(int(ix), int(iz), heading)
+    assert env._mem[8, ix + 2 * ax, iz + 2 * az] == 1  # seen blocked
+    assert env._mem[7, ix + ax, iz + az] == 1  # the cell before it seen free
+    for k in (3, 4, 5, 6):  # straight behind it: neither
+        assert env._mem[7, ix + k * ax, iz + k * az] == 0
+        assert env._mem[8, ix + k * ax, iz + k * az] == 0

@@ -26,9 +26,22 @@ Observation ``Dict``:
   7. ``seen_objects`` — GSSG objects with V ≥ 0.8 at the cell, min(count, 3) / 3;
   8. ``underseen_objects`` — GSSG objects with V < 0.8, Σ (1 − V / 0.8) clipped to 1.
 
+  With ``free_space=True`` three channels follow (:data:`FREE_SPACE_CHANNELS`), from a
+  floor-level range sensor over the same view cone — what a depth camera tells of the floor:
+
+  9. ``seen_free`` — a cell the agent can stand on, seen along a line of sight over such cells;
+  10. ``seen_blocked`` — the first cell it cannot stand on along such a line (wall, furniture);
+  11. ``frontier`` — a seen-free cell next to a cell never seen either way: where the unseen
+      part of the room begins.
+
 * ``scalars`` — float32 (K,), K = 6 + 16 (:data:`SCALARS`): t / max_steps, GSSG nodes / 100,
   fraction of GSSG nodes seen, GSSG nodes under-seen / 20, last move succeeded, current pose
-  visited before, then the last action one-hot (16 = 15 actions + START).
+  visited before, then the last action one-hot (16 = 15 actions + START); with
+  ``free_space=True`` one more before the one-hot: frontier cells / 20, clipped to 1.
+
+The map channels 0–8 and the scalars without ``free_space`` use only the agent's own
+observations; the range sensor reads the scene's floor cells (the geometry the renderer
+draws), and only within the view cone, as a depth camera would.
 
 With ``keep_graphs=True`` the env's own observation stays beside them (the padded graphs,
 ``last_action``, ``pose``): the input of a policy that reads both (the graph + map explorer,
@@ -51,6 +64,7 @@ from sb3_essgg.envs.motion import AHEAD, heading_of, move_target
 MAP_CHANNELS = ("visited", "looked_ahead", "looked_right", "looked_back", "looked_left",
                 "blocked", "in_view", "seen_objects", "underseen_objects")
 SCALARS = ("t_frac", "gssg_nodes", "seen_frac", "underseen", "move_ok", "pose_revisit")
+FREE_SPACE_CHANNELS = ("seen_free", "seen_blocked", "frontier")
 N_LAST_ACTIONS = 16
 #: The env's observation keys the wrapper reads.
 NEEDED_KEYS = ("pose", "gssg_node_features", "gssg_node_mask", "last_action")
@@ -95,6 +109,23 @@ def _ego_offsets(radius: int) -> np.ndarray:
     return out
 
 
+def _sight_lines(cone: np.ndarray) -> np.ndarray:
+    """(M, L, 2) int64: for each cone cell (forward, right), the cells a line of sight from the
+    agent's cell passes before reaching it (sampled at 4 points a cell, rounded; padded with
+    the agent's own cell (0, 0), which never blocks)."""
+    lines = []
+    for f, r in cone:
+        n = 4 * max(abs(int(f)), abs(int(r)))
+        pts = {(round(f * i / n), round(r * i / n)) for i in range(1, n)} if n else set()
+        lines.append(sorted(pts - {(int(f), int(r)), (0, 0)}))
+    width = max((len(line) for line in lines), default=0) or 1
+    out = np.zeros((len(lines), width, 2), dtype=np.int64)
+    for i, line in enumerate(lines):
+        if line:
+            out[i, :len(line)] = line
+    return out
+
+
 def _cone_offsets(depth: int) -> np.ndarray:
     """(M, 2) int64 (forward, right) cells of a 90° view cone up to ``depth`` cells ahead,
     the agent's own cell included."""
@@ -117,6 +148,8 @@ class ExplorerObservation(gym.ObservationWrapper):
             [``KITCHEN_SPAN_M / WORLD_RADIUS``, :data:`MAX_GRID_SIZE`]: finer cells would not
             fit the largest kitchen in the memory.
         keep_graphs: keep the env's observation keys beside ``map`` and ``scalars``.
+        free_space: add the range sensor's channels and the frontier scalar (module
+            docstring); off, the observation is the one of before.
 
     Bad arguments raise a ValueError naming the argument and its allowed range; an env without
     the observation keys it reads (:data:`NEEDED_KEYS`) or a ``max_steps`` a ValueError naming
@@ -126,14 +159,15 @@ class ExplorerObservation(gym.ObservationWrapper):
     """
 
     def __init__(self, env: gym.Env, radius: int = 16, view_depth: int = 6,
-                 grid_size: float = 0.25, keep_graphs: bool = False) -> None:
+                 grid_size: float = 0.25, keep_graphs: bool = False,
+                 free_space: bool = False) -> None:
         space = getattr(env, "observation_space", None)
         if not isinstance(env, gym.Env) or not isinstance(space, spaces.Dict):
             raise ValueError(f"ExplorerObservation needs an ESSGG-v0 env (a Dict observation "
                              f"with the keys {list(NEEDED_KEYS)}), got {env_name(env)} with a "
                              f"{type(space).__name__} observation space")
         super().__init__(env)
-        self.keep_graphs = bool(keep_graphs)
+        self.keep_graphs, self.free_space = bool(keep_graphs), bool(free_space)
         finest = KITCHEN_SPAN_M / WORLD_RADIUS
         if (isinstance(grid_size, bool) or not isinstance(grid_size, numbers.Real)
                 or not finest <= grid_size <= MAX_GRID_SIZE):
@@ -157,16 +191,21 @@ class ExplorerObservation(gym.ObservationWrapper):
         self.max_steps = int(env.unwrapped.max_steps)
         s = 2 * self.radius + 1
         own = dict(env.observation_space.spaces) if self.keep_graphs else {}
+        self._channels = len(MAP_CHANNELS) + len(FREE_SPACE_CHANNELS) * self.free_space
+        self._n_scalars = len(SCALARS) + self.free_space
         self.observation_space = spaces.Dict({
             **own,
-            "map": spaces.Box(0.0, 1.0, (len(MAP_CHANNELS), s, s), np.float32),
-            "scalars": spaces.Box(0.0, 1.0, (len(SCALARS) + N_LAST_ACTIONS,), np.float32),
+            "map": spaces.Box(0.0, 1.0, (self._channels, s, s), np.float32),
+            "scalars": spaces.Box(0.0, 1.0, (self._n_scalars + N_LAST_ACTIONS,), np.float32),
         })
         self._ego = _ego_offsets(self.radius)
         self._cone = _cone_offsets(self.view_depth)
+        self._lines = _sight_lines(self._cone)
         n = 2 * WORLD_RADIUS + 1
-        # Allocentric memory: [visited, looked k=0..3 (world headings), blocked, in_view count].
-        self._mem = np.zeros((7, n, n), dtype=np.float32)
+        # Allocentric memory: [visited, looked k=0..3 (world headings), blocked, in_view count,
+        # seen free, seen blocked (the range sensor's)].
+        self._mem = np.zeros((9, n, n), dtype=np.float32)
+        self._floor = np.zeros((n, n), dtype=bool)  # the range sensor's floor cells
         self._origin = (0, 0)
         self._prev: tuple[tuple[int, int], int] | None = None
         self._move_ok, self._revisit, self._t = True, False, 0
@@ -177,6 +216,8 @@ class ExplorerObservation(gym.ObservationWrapper):
         obs, info = self.env.reset(**kwargs)
         self._mem[:] = 0.0
         self._origin = self._cell(obs["pose"])
+        if self.free_space:
+            self._floor = self._floor_cells()
         self._prev = None
         self._move_ok, self._t = True, 0
         self._pending_action = None
@@ -225,7 +266,40 @@ class ExplorerObservation(gym.ObservationWrapper):
         cx, cz = ix + f * ax + r * rx, iz + f * az + r * rz
         ok = self._in_memory(cx, cz)
         np.add.at(self._mem[6], (cx[ok], cz[ok]), 1.0)
+        if self.free_space:
+            self._sense_floor(ix, iz, heading)
         self._prev = (cell, heading)
+
+    def _floor_cells(self) -> np.ndarray:
+        """The scene's floor cells (where the agent can stand) in the memory's frame: what the
+        range sensor tells apart from obstacles."""
+        floor = np.zeros_like(self._floor)
+        grid = np.asarray(self.env.unwrapped.scene.grid_xz, dtype=np.float64)
+        cells = np.round(grid / self.grid_size).astype(np.int64)
+        ix, iz = self._index(cells)
+        ok = self._in_memory(ix, iz)
+        floor[ix[ok], iz[ok]] = True
+        return floor
+
+    def _sense_floor(self, ix: int, iz: int, heading: int) -> None:
+        """Mark the cone's cells seen free or seen blocked: those whose line of sight from the
+        agent's cell crosses floor cells only."""
+        ax, az = AHEAD[heading]
+        rx, rz = AHEAD[(heading + 1) % 4]
+        n = 2 * WORLD_RADIUS
+
+        def floor_at(f: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray,
+                                                              np.ndarray, np.ndarray]:
+            x, z = ix + f * ax + r * rx, iz + f * az + r * rz
+            inside = self._in_memory(x, z)
+            x, z = np.clip(x, 0, n), np.clip(z, 0, n)
+            return self._floor[x, z] & inside, inside, x, z
+
+        line_floor, _, _, _ = floor_at(self._lines[..., 0], self._lines[..., 1])
+        clear = line_floor.all(axis=1)
+        here, inside, cx, cz = floor_at(self._cone[:, 0], self._cone[:, 1])
+        self._mem[7, cx[clear & here], cz[clear & here]] = 1.0
+        self._mem[8, cx[clear & inside & ~here], cz[clear & inside & ~here]] = 1.0
 
     def _object_layers(self, obs: dict[str, np.ndarray]) -> tuple[np.ndarray, np.ndarray,
                                                                   np.ndarray]:
@@ -247,6 +321,17 @@ class ExplorerObservation(gym.ObservationWrapper):
                       (1.0 - vis[ok & ~is_seen] / SEEN).astype(np.float32))
         return seen, under, vis
 
+    def _frontier(self) -> np.ndarray:
+        """Seen-free cells with a 4-neighbour seen neither free nor blocked (allocentric)."""
+        free = self._mem[7] > 0
+        unknown = ~(free | (self._mem[8] > 0))
+        edge = np.zeros_like(free)
+        edge[1:] |= unknown[:-1]
+        edge[:-1] |= unknown[1:]
+        edge[:, 1:] |= unknown[:, :-1]
+        edge[:, :-1] |= unknown[:, 1:]
+        return (free & edge).astype(np.float32)
+
     def observation(self, obs: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         pose = np.asarray(obs["pose"])
         cell, heading = self._cell(pose), heading_of(pose[2], pose[3])
@@ -256,7 +341,7 @@ class ExplorerObservation(gym.ObservationWrapper):
         offx, offz = self._ego[heading]
         px, pz = ix + offx, iz + offz  # (S, S) memory indices of the egocentric pixels
         s = 2 * self.radius + 1
-        out = np.zeros((len(MAP_CHANNELS), s, s), dtype=np.float32)
+        out = np.zeros((self._channels, s, s), dtype=np.float32)
         ok = self._in_memory(px, pz)
         qx, qz = px[ok], pz[ok]
         out[0][ok] = self._mem[0, qx, qz]
@@ -268,19 +353,24 @@ class ExplorerObservation(gym.ObservationWrapper):
         out[8][ok] = np.minimum(under[qx, qz], 1.0)
         n_nodes = len(vis)
         n_seen = int(np.count_nonzero(vis >= SEEN))
-        scalars = np.zeros(len(SCALARS) + N_LAST_ACTIONS, dtype=np.float32)
+        scalars = np.zeros(self._n_scalars + N_LAST_ACTIONS, dtype=np.float32)
         scalars[:len(SCALARS)] = (
             min(self._t / self.max_steps, 1.0), min(n_nodes / 100.0, 1.0),
             n_seen / n_nodes if n_nodes else 0.0, min((n_nodes - n_seen) / 20.0, 1.0),
             float(self._move_ok), float(self._revisit),
         )
-        scalars[len(SCALARS) + int(obs["last_action"])] = 1.0
+        if self.free_space:
+            frontier = self._frontier()
+            out[9][ok], out[10][ok] = self._mem[7, qx, qz], self._mem[8, qx, qz]
+            out[11][ok] = frontier[qx, qz]
+            scalars[len(SCALARS)] = min(frontier.sum() / 20.0, 1.0)
+        scalars[self._n_scalars + int(obs["last_action"])] = 1.0
         own = obs if self.keep_graphs else {}
         return {**own, "map": out, "scalars": scalars}
 
 
 def make_explorer_env(radius: int = 16, view_depth: int = 6, grid_size: float = 0.25,
-                      **env_kwargs: Any) -> gym.Env:
+                      free_space: bool = False, **env_kwargs: Any) -> gym.Env:
     """The registered ``ESSGG-Explorer-v0``: ``ESSGG-v0`` (``observe_rgb=False``; any of its
     kwargs) in an :class:`ExplorerObservation` with these wrapper kwargs — the observation
     layout of the explorers, so ``PPO.load(path, env=gym.make("ESSGG-Explorer-v0"))`` reads
@@ -288,4 +378,4 @@ def make_explorer_env(radius: int = 16, view_depth: int = 6, grid_size: float = 
     from sb3_essgg.envs.essgg_env import ESSGGEnv
 
     return ExplorerObservation(ESSGGEnv(**{"observe_rgb": False, **env_kwargs}), radius,
-                               view_depth, grid_size)
+                               view_depth, grid_size, free_space=free_space)

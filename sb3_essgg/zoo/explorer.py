@@ -45,8 +45,8 @@ def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "r
                          augment: bool = False, radius: int = 16, view_depth: int = 6,
                          n_timesteps: int = 600_000, max_steps: int = 40,
                          visibility_update: str = "every_step", n_envs: int = 8,
-                         n_steps: int = 256, dagger: dict[str, Any] | None = None
-                         ) -> dict[str, Any]:
+                         n_steps: int = 256, dagger: dict[str, Any] | None = None,
+                         free_space: bool = False) -> dict[str, Any]:
     """``{"ESSGG-v0": {...}}`` for the zoo.
 
     Args:
@@ -61,6 +61,8 @@ def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "r
         n_timesteps: the zoo's default training length (``-n`` replaces it).
         max_steps / visibility_update: the env setting (step cap, visibility rule).
         n_envs / n_steps: PPO's rollout, ``n_envs × n_steps`` env steps per update.
+        free_space: the map's range-sensor channels (seen free, seen blocked, frontier) and
+            the frontier scalar (:class:`~sb3_essgg.envs.explorer_obs.ExplorerObservation`).
         dagger: the DAgger phase and imitation term of the zoo's ``dagger_ppo``
             (:class:`~sb3_essgg.dagger_ppo.DAggerPPO` arguments, e.g. ``dagger_states``);
             None for plain PPO.
@@ -71,7 +73,10 @@ def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "r
         from sb3_essgg.scenes.catalog import augmented_scene_paths
 
         scenes = augmented_scene_paths("train")
-    wrappers: list[Any] = [{OBS_WRAPPER: {"radius": radius, "view_depth": view_depth}}]
+    obs_kwargs: dict[str, Any] = {"radius": radius, "view_depth": view_depth}
+    if free_space:  # only when set: the other agents' settings stay as they are
+        obs_kwargs["free_space"] = True
+    wrappers: list[Any] = [{OBS_WRAPPER: obs_kwargs}]
     if reward == "recall":
         wrappers.append(recall_reward(rho, beta))
     return {"ESSGG-v0": {
