@@ -97,3 +97,15 @@ def test_scalars_block_wraps_the_env_and_excludes_the_map_explorer():
     assert block["policy_kwargs"]["features_extractor_kwargs"]["scalars"] is True
     with pytest.raises(ValueError, match="with_scalars is for the graph-only extractor"):
         graph_explorer_hyperparams(with_map=True, with_scalars=True)
+
+
+def test_free_space_reaches_the_graph_agents_through_their_scalars_or_map():
+    scalars = graph_explorer_hyperparams(graphs=("gssg",), with_scalars=True, free_space=True)
+    (obs_wrapper,) = [w for w in scalars["env_wrapper"] if isinstance(w, dict)
+                      and any("ExplorerObservation" in k for k in w)]
+    kwargs = next(iter(obs_wrapper.values()))
+    assert kwargs["free_space"] is True and kwargs["view_depth"] == 6
+    plain = graph_explorer_hyperparams(graphs=("gssg",), with_scalars=True)
+    assert "free_space" not in repr(plain)  # off: the block of before
+    with pytest.raises(ValueError, match="free_space=True needs with_map or with_scalars"):
+        graph_explorer_hyperparams(free_space=True)

@@ -53,7 +53,8 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
                                batch_envs: int = 2, lstm_policy: str = "MultiInputLstmPolicy",
                                graphs: tuple[str, ...] = GRAPHS,
                                with_scalars: bool = False,
-                               places: bool = False) -> dict[str, Any]:
+                               places: bool = False, free_space: bool = False
+                               ) -> dict[str, Any]:
     """The zoo block for ``ESSGG-v0`` (``--algo ppo_lstm``; ``--algo ppo`` without memory).
 
     Args:
@@ -82,6 +83,11 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
             pose visited before, t / max_steps, GSSG counts, last action), appended to its
             features (``ESSGGExtractor(scalars=True)``). The wrapper runs at radius 1 and view
             depth 0, the least map it keeps; the extractor does not read it.
+        free_space: with ``with_map`` or ``with_scalars``, the map wrapper's floor-level range
+            sensor (:class:`~sb3_essgg.envs.explorer_obs.ExplorerObservation`
+            ``free_space``): the map's free-floor and frontier channels, and the frontier
+            count among the scalars (the scalars-only wrapper then senses over a view depth
+            of 6 cells instead of 0).
         places: also encode the agent's place graph (the cells it stood on or failed to
             enter, :class:`~sb3_essgg.envs.place_graph.PlaceGraph`, the innermost wrapper)
             with a third HGT encoder: where it has been, in graph form.
@@ -89,6 +95,10 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
     if with_map and with_scalars:
         raise ValueError("with_map=True already gives the policy the scalars (through the "
                          "MapEncoder); with_scalars is for the graph-only extractor")
+    if free_space and not (with_map or with_scalars):
+        raise ValueError("free_space=True needs with_map or with_scalars: the range sensor's "
+                         "input reaches the policy through the map or the scalars")
+    sensor = {"free_space": True} if free_space else {}  # only when set: hashes stay
     memory = {"lstm_hidden_size": lstm_hidden, "n_lstm_layers": 1} if lstm else {}
     graph_kwargs = {"vision": "none", "graph_hidden": graph_hidden,
                     "graph_layers": graph_layers, "node_frame": node_frame}
@@ -103,9 +113,12 @@ def graph_explorer_hyperparams(node_frame: str = "egocentric", rho: float = 0.00
     if with_map:
         extractor = {"features_extractor_class": GraphMapExtractor,
                      "features_extractor_kwargs": {"graph_kwargs": graph_kwargs}}
-        wrappers.insert(0, {OBS_WRAPPER: {"radius": 16, "view_depth": 6, "keep_graphs": True}})
+        wrappers.insert(0, {OBS_WRAPPER: {"radius": 16, "view_depth": 6, "keep_graphs": True,
+                                          **sensor}})
     if with_scalars:
-        wrappers.insert(0, {OBS_WRAPPER: {"radius": 1, "view_depth": 0, "keep_graphs": True}})
+        depth = 6 if free_space else 0
+        wrappers.insert(0, {OBS_WRAPPER: {"radius": 1, "view_depth": depth, "keep_graphs": True,
+                                          **sensor}})
     if places:
         wrappers.insert(0, PLACE_WRAPPER)
     return {
