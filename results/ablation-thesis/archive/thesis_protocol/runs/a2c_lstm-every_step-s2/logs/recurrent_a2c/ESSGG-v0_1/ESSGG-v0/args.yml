@@ -1,0 +1,94 @@
+!!python/object/apply:collections.OrderedDict
+- - - algo
+    - recurrent_a2c
+  - - conf_file
+    - out/thesis/runs/a2c_lstm-every_step-s2/conf.py
+  - - device
+    - auto
+  - - env
+    - ESSGG-v0
+  - - env_kwargs
+    - null
+  - - eval_env_kwargs
+    - credit_start_view: true
+      max_steps: 40
+      observe_rgb: false
+      scene_sampling: fixed
+      scenes: train
+      step_penalty: 0.014
+      visibility: thesis
+      visibility_update: every_step
+  - - eval_episodes
+    - 5
+  - - eval_freq
+    - -1
+  - - gym_packages
+    - []
+  - - hyperparams
+    - null
+  - - log_folder
+    - out/thesis/runs/a2c_lstm-every_step-s2/logs
+  - - log_interval
+    - -1
+  - - max_total_trials
+    - null
+  - - n_eval_envs
+    - 1
+  - - n_evaluations
+    - null
+  - - n_jobs
+    - 1
+  - - n_startup_trials
+    - 10
+  - - n_timesteps
+    - 400000
+  - - n_trials
+    - 500
+  - - no_optim_plots
+    - false
+  - - num_threads
+    - 1
+  - - optimization_log_path
+    - null
+  - - optimize_hyperparameters
+    - false
+  - - progress
+    - true
+  - - pruner
+    - median
+  - - sampler
+    - tpe
+  - - save_freq
+    - 20000
+  - - save_replay_buffer
+    - false
+  - - seed
+    - 2
+  - - storage
+    - null
+  - - study_name
+    - null
+  - - tensorboard_log
+    - out/thesis/runs/a2c_lstm-every_step-s2/tb
+  - - track
+    - false
+  - - trained_agent
+    - ''
+  - - trial_id
+    - null
+  - - truncate_last_trajectory
+    - true
+  - - uuid
+    - false
+  - - vec_env
+    - dummy
+  - - verbose
+    - 1
+  - - wandb_entity
+    - null
+  - - wandb_group
+    - null
+  - - wandb_project_name
+    - sb3
+  - - wandb_tags
+    - []
