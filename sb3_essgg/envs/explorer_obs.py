@@ -241,6 +241,21 @@ class ExplorerObservation(gym.ObservationWrapper):
         iz = cells[..., 1] - self._origin[1] + WORLD_RADIUS
         return ix, iz
 
+    def _memory_cells(self, xz: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Memory indices (ix, iz) of positions ``xz`` (N, 2) in metres, and which lie in it."""
+        cells = np.round(np.asarray(xz, dtype=np.float64) / self.grid_size).astype(np.int64)
+        ix, iz = self._index(cells)
+        return ix, iz, self._in_memory(ix, iz)
+
+    def _ahead(self, ix: int, iz: int, heading: int, offsets: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """Memory indices of the cells at (forward, right) ``offsets`` (…, 2) from the agent's
+        cell (ix, iz) facing ``heading``."""
+        ax, az = AHEAD[heading]
+        rx, rz = AHEAD[(heading + 1) % 4]
+        f, r = offsets[..., 0], offsets[..., 1]
+        return ix + f * ax + r * rx, iz + f * az + r * rz
+
     def _in_memory(self, ix: np.ndarray, iz: np.ndarray) -> np.ndarray:
         n = 2 * WORLD_RADIUS
         return (ix >= 0) & (ix <= n) & (iz >= 0) & (iz <= n)
@@ -260,10 +275,7 @@ class ExplorerObservation(gym.ObservationWrapper):
                     self._mem[5, bx, bz] = 1.0
         self._mem[0, ix, iz] = 1.0
         self._mem[1 + heading, ix, iz] = 1.0
-        ax, az = AHEAD[heading]
-        rx, rz = AHEAD[(heading + 1) % 4]
-        f, r = self._cone[:, 0], self._cone[:, 1]
-        cx, cz = ix + f * ax + r * rx, iz + f * az + r * rz
+        cx, cz = self._ahead(ix, iz, heading, self._cone)
         ok = self._in_memory(cx, cz)
         np.add.at(self._mem[6], (cx[ok], cz[ok]), 1.0)
         if self.free_space:
@@ -274,30 +286,24 @@ class ExplorerObservation(gym.ObservationWrapper):
         """The scene's floor cells (where the agent can stand) in the memory's frame: what the
         range sensor tells apart from obstacles."""
         floor = np.zeros_like(self._floor)
-        grid = np.asarray(self.env.unwrapped.scene.grid_xz, dtype=np.float64)
-        cells = np.round(grid / self.grid_size).astype(np.int64)
-        ix, iz = self._index(cells)
-        ok = self._in_memory(ix, iz)
+        ix, iz, ok = self._memory_cells(self.env.unwrapped.scene.grid_xz)
         floor[ix[ok], iz[ok]] = True
         return floor
 
     def _sense_floor(self, ix: int, iz: int, heading: int) -> None:
         """Mark the cone's cells seen free or seen blocked: those whose line of sight from the
         agent's cell crosses floor cells only."""
-        ax, az = AHEAD[heading]
-        rx, rz = AHEAD[(heading + 1) % 4]
         n = 2 * WORLD_RADIUS
 
-        def floor_at(f: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray,
-                                                              np.ndarray, np.ndarray]:
-            x, z = ix + f * ax + r * rx, iz + f * az + r * rz
+        def floor_at(offsets: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                   np.ndarray]:
+            x, z = self._ahead(ix, iz, heading, offsets)
             inside = self._in_memory(x, z)
             x, z = np.clip(x, 0, n), np.clip(z, 0, n)
             return self._floor[x, z] & inside, inside, x, z
 
-        line_floor, _, _, _ = floor_at(self._lines[..., 0], self._lines[..., 1])
-        clear = line_floor.all(axis=1)
-        here, inside, cx, cz = floor_at(self._cone[:, 0], self._cone[:, 1])
+        clear = floor_at(self._lines)[0].all(axis=1)
+        here, inside, cx, cz = floor_at(self._cone)
         self._mem[7, cx[clear & here], cz[clear & here]] = 1.0
         self._mem[8, cx[clear & inside & ~here], cz[clear & inside & ~here]] = 1.0
 
@@ -311,10 +317,7 @@ class ExplorerObservation(gym.ObservationWrapper):
         feats = np.asarray(obs["gssg_node_features"])[mask]
         vis = feats[:, 3]
         if len(feats):
-            cells = np.stack([np.round(feats[:, 0] / self.grid_size),
-                              np.round(feats[:, 2] / self.grid_size)], axis=1).astype(np.int64)
-            ix, iz = self._index(cells)
-            ok = self._in_memory(ix, iz)
+            ix, iz, ok = self._memory_cells(feats[:, [0, 2]])
             is_seen = vis >= SEEN
             np.add.at(seen, (ix[ok & is_seen], iz[ok & is_seen]), 1.0)
             np.add.at(under, (ix[ok & ~is_seen], iz[ok & ~is_seen]),
