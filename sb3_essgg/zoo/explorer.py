@@ -41,6 +41,18 @@ def check_reward(reward: str) -> None:
         raise ValueError(f"reward={reward!r}: expected one of {REWARDS}")
 
 
+def reward_terms(reward: str, rho: float, beta: float = 0.1
+                 ) -> tuple[float, list[dict[str, Any]]]:
+    """What ``reward`` at per-step cost ρ puts into a block: the env's step penalty and the
+    wrapper entries to add. ``"thesis"``: the env's reward with step penalty ρ, no wrapper;
+    ``"recall"``: :class:`RecallReward` (ρ, ``beta``), the env's step penalty left at
+    :data:`THESIS_STEP_PENALTY` (unused)."""
+    check_reward(reward)
+    if reward == "thesis":
+        return rho, []
+    return THESIS_STEP_PENALTY, [recall_reward(rho, beta)]
+
+
 def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "recall",
                          augment: bool = False, radius: int = 16, view_depth: int = 6,
                          n_timesteps: int = 600_000, max_steps: int = 40,
@@ -67,7 +79,7 @@ def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "r
             (:class:`~sb3_essgg.dagger_ppo.DAggerPPO` arguments, e.g. ``dagger_states``);
             None for plain PPO.
     """
-    check_reward(reward)
+    step_penalty, reward_wrappers = reward_terms(reward, rho, beta)
     scenes: Any = "train"
     if augment:
         from sb3_essgg.scenes.catalog import augmented_scene_paths
@@ -76,9 +88,7 @@ def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "r
     obs_kwargs: dict[str, Any] = {"radius": radius, "view_depth": view_depth}
     if free_space:  # only when set: the other agents' settings stay as they are
         obs_kwargs["free_space"] = True
-    wrappers: list[Any] = [{OBS_WRAPPER: obs_kwargs}]
-    if reward == "recall":
-        wrappers.append(recall_reward(rho, beta))
+    wrappers: list[Any] = [{OBS_WRAPPER: obs_kwargs}, *reward_wrappers]
     return {"ESSGG-v0": {
         "policy": "MultiInputPolicy",
         "n_timesteps": n_timesteps,
@@ -88,8 +98,7 @@ def explorer_hyperparams(rho: float = 0.003, beta: float = 0.1, reward: str = "r
         **EXPLORER_PPO,
         "policy_kwargs": {"features_extractor_class": MapEncoder,
                           "net_arch": {"pi": [128], "vf": [128]}},
-        "env_kwargs": env_kwargs(step_penalty=rho if reward == "thesis" else THESIS_STEP_PENALTY,
-                                 max_steps=max_steps,
+        "env_kwargs": env_kwargs(step_penalty=step_penalty, max_steps=max_steps,
                                  visibility_update=visibility_update, scenes=scenes),
         "env_wrapper": wrappers,
         "callback": METRICS_CALLBACK,

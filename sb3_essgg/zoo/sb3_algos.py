@@ -18,7 +18,7 @@ from sb3_essgg.zoo.blocks import (
     env_kwargs,
     policy_kwargs,
 )
-from sb3_essgg.zoo.explorer import THESIS_STEP_PENALTY, check_reward, recall_reward
+from sb3_essgg.zoo.explorer import THESIS_STEP_PENALTY, reward_terms
 
 #: Per algorithm: the zoo policy and the values that differ between the three.
 _ALGO_VALUES: dict[str, dict[str, Any]] = {
@@ -47,7 +47,7 @@ def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, wi
             :class:`~sb3_essgg.envs.explorer_reward.RecallReward`) with this ρ, the env's step
             penalty then unused (kept at 0.014).
     """
-    check_reward(reward)
+    step_penalty, reward_wrappers = reward_terms(reward, rho)
     if algo not in _ALGO_VALUES:
         raise ValueError(f"algo={algo!r}: expected one of {sorted(_ALGO_VALUES)}")
     extra = {"lstm_hidden_size": width, "n_lstm_layers": 2} if algo == "ppo_lstm" else {}
@@ -59,14 +59,11 @@ def sb3_hyperparams(algo: str, vision: str = "none", graph_hidden: int = 256, wi
         "ent_coef": 0.03,
         **TABLE_8,
         "policy_kwargs": policy_kwargs(vision, graph_hidden=graph_hidden, width=width, **extra),
-        "env_kwargs": env_kwargs(step_penalty=rho if reward == "thesis" else THESIS_STEP_PENALTY,
-                                 observe_rgb=vision == "finetune"),
+        "env_kwargs": env_kwargs(step_penalty=step_penalty, observe_rgb=vision == "finetune"),
         "callback": SB3_CALLBACKS,  # the acting memo opens per rollout
         "monitor_kwargs": MONITOR_KWARGS,
     }
-    wrappers: list[Any] = [CACHED_VISION] if vision == "cached" else []
-    if reward == "recall":
-        wrappers.append(recall_reward(rho))
+    wrappers: list[Any] = [*([CACHED_VISION] if vision == "cached" else []), *reward_wrappers]
     if wrappers:  # the zoo takes one wrapper as itself or several as a list
         block["env_wrapper"] = wrappers[0] if len(wrappers) == 1 else wrappers
     return block
