@@ -152,6 +152,17 @@ def load_model(algo: str, folder: str | Path, exp_id: int = 0, load_best: bool =
     return (load_checkpoint(ALGOS[algo], path, device=device), training_config(run), path)
 
 
+def load_algo_checkpoint(algo: str, path: str | Path, device: str = "cpu") -> Any:
+    """:func:`load_checkpoint` with the class of zoo algorithm ``algo`` (rl-zoo3's or this
+    project's, :func:`~sb3_essgg.zoo.register_zoo`)."""
+    from rl_zoo3 import ALGOS
+
+    from sb3_essgg.zoo import register_zoo
+
+    register_zoo(samplers=False)
+    return load_checkpoint(ALGOS[algo], path, device=device)
+
+
 def load_checkpoint(algo_class: Any, path: str | Path, device: str = "cpu",
                     env: gym.Env | Any | None = None) -> Any:
     """``algo_class.load(path, env=env)`` after checking the zip, without re-reading an

@@ -43,14 +43,9 @@ def equal_length_baselines(mean_steps: float, seed: int, max_steps: int) -> dict
 
 def _load_model(spec: RunSpec, ckpt: Path) -> tuple[Any, dict[str, Any]]:
     """(model, training config) of one checkpoint of the run's agent."""
-    from rl_zoo3 import ALGOS
+    from sb3_essgg.checkpoints import load_algo_checkpoint, training_config
 
-    from sb3_essgg.checkpoints import load_checkpoint, training_config
-    from sb3_essgg.zoo import ZOO_ALGOS, register_zoo
-
-    register_zoo(samplers=False)
-    cls = {**ALGOS, **ZOO_ALGOS}[spec.agent_spec().algo]
-    return load_checkpoint(cls, ckpt), training_config(ckpt.parent)
+    return load_algo_checkpoint(spec.agent_spec().algo, ckpt), training_config(ckpt.parent)
 
 
 def _play_model(spec: RunSpec, model: Any, config: dict[str, Any], split: str, episodes: int,

@@ -52,17 +52,12 @@ def record(name: str) -> dict[str, Any]:
 def load(name: str) -> tuple[Any, dict[str, Any], Path]:
     """(model, config, checkpoint path) of pretrained agent ``name``: the checkpoint loaded
     with its registry agent's SB3 class, the config its registry block."""
-    from rl_zoo3 import ALGOS
-
-    from sb3_essgg.checkpoints import load_checkpoint
-    from sb3_essgg.zoo import ZOO_ALGOS, register_zoo
+    from sb3_essgg.checkpoints import load_algo_checkpoint
     from sb3_essgg.zoo.registry import agent_hyperparams, agent_spec
 
     record(name)
-    register_zoo(samplers=False)
     path = folder() / f"{name}.zip"
-    model = load_checkpoint({**ALGOS, **ZOO_ALGOS}[agent_spec(name).algo], path)
-    return model, agent_hyperparams(name), path
+    return load_algo_checkpoint(agent_spec(name).algo, path), agent_hyperparams(name), path
 
 
 def guard_score(name: str) -> dict[str, float]:
