@@ -37,6 +37,7 @@ import argparse
 import os
 import sys
 import traceback
+from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from importlib import resources
 from multiprocessing import get_context
@@ -158,6 +159,25 @@ def _init_worker() -> None:
     os.environ["OMP_NUM_THREADS"] = os.environ["MKL_NUM_THREADS"] = str(WORKER_THREADS)
 
 
+def _drain(pending: set[Any], wait_some: Callable[[set[Any]], tuple[Any, Any]],
+           result: Callable[[Any], dict[str, Any]], bar: tqdm, steps: StepsBar
+           ) -> list[dict[str, Any]]:
+    """The results of the ``pending`` tasks of other processes (futures, Ray refs) in the
+    order they end: ``wait_some`` returns (done, …) within :data:`POLL_S`; the bar over runs
+    moves as each ends, the bar over env steps at every poll."""
+    results: list[dict[str, Any]] = []
+    pending = set(pending)
+    while pending:
+        done, _ = wait_some(pending)
+        for task in done:
+            results.append(result(task))
+            pending.discard(task)
+            bar.update()
+        steps.refresh()
+    steps.close()
+    return results
+
+
 def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
             backend: str = "local", address: str | None = None) -> list[dict[str, Any]]:
     """Execute ``specs`` (finished ones are skipped inside each run); a bar over runs, and
@@ -176,16 +196,9 @@ def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
                  runtime_env={"env_vars": {"OMP_NUM_THREADS": str(WORKER_THREADS),
                                                "MKL_NUM_THREADS": str(WORKER_THREADS)}})
         task = ray.remote(num_cpus=1)(_execute)
-        pending = {task.remote(s, str(out)): s for s in specs}
-        steps = StepsBar(specs, out)
-        while pending:
-            done, _ = ray.wait(list(pending), num_returns=1, timeout=POLL_S)
-            for ref in done:
-                results.append(ray.get(ref))
-                pending.pop(ref)
-                bar.update()
-            steps.refresh()
-        steps.close()
+        results = _drain({task.remote(s, str(out)) for s in specs},
+                         lambda p: ray.wait(list(p), num_returns=1, timeout=POLL_S), ray.get,
+                         bar, StepsBar(specs, out))
     elif workers <= 1:
         for s in specs:
             results.append(_execute(s, str(out), progress_bar=True))
@@ -193,15 +206,9 @@ def run_all(specs: list[RunSpec | BaselineSpec], out: Path, workers: int = 1,
     else:
         with ProcessPoolExecutor(workers, mp_context=get_context("spawn"),
                                  initializer=_init_worker) as pool:
-            pending = {pool.submit(_execute, s, str(out)) for s in specs}
-            steps = StepsBar(specs, out)
-            while pending:
-                done, pending = wait(pending, timeout=POLL_S, return_when=FIRST_COMPLETED)
-                for fut in done:
-                    results.append(fut.result())
-                    bar.update()
-                steps.refresh()
-            steps.close()
+            results = _drain({pool.submit(_execute, s, str(out)) for s in specs},
+                             lambda p: wait(p, timeout=POLL_S, return_when=FIRST_COMPLETED),
+                             lambda fut: fut.result(), bar, StepsBar(specs, out))
     bar.close()
     return results
 
