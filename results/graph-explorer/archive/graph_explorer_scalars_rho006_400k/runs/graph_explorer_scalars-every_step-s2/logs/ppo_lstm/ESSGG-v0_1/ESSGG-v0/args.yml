@@ -2,7 +2,7 @@
 - - - algo
     - ppo_lstm
   - - conf_file
-    - /work/out/scalars006/runs/graph_explorer_scalars-every_step-s2/conf.py
+    - OUT/runs/graph_explorer_scalars-every_step-s2/conf.py
   - - device
     - auto
   - - env
@@ -24,7 +24,7 @@
   - - hyperparams
     - null
   - - log_folder
-    - /work/out/scalars006/runs/graph_explorer_scalars-every_step-s2/logs
+    - OUT/runs/graph_explorer_scalars-every_step-s2/logs
   - - log_interval
     - -1
   - - max_total_trials
@@ -66,7 +66,7 @@
   - - study_name
     - null
   - - tensorboard_log
-    - /work/out/scalars006/runs/graph_explorer_scalars-every_step-s2/tb
+    - OUT/runs/graph_explorer_scalars-every_step-s2/tb
   - - track
     - false
   - - trained_agent
